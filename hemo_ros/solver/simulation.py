@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 from scipy.sparse import csc_matrix
-from scipy.sparse.linalg import splu
 
 from hemo_ros.case import Case
+from hemo_ros.solver import kernels
 from hemo_ros.solver.assembly import GalerkinOperator
 from hemo_ros.solver.conditions import BoundaryRows
 from hemo_ros.solver.elements import ElementLineP2
@@ -24,6 +24,7 @@ from hemo_ros.solver.models.blood import blood_from_case
 from hemo_ros.solver.models.boundary import BeatClock, PeriodicWaveform, validate_waveform
 from hemo_ros.solver.network import A_, P_, Q_, NetworkMesh
 from hemo_ros.solver.profiles import profile_coefficients, shear_thinning_friction
+from hemo_ros.solver.stepper import CompiledStepper
 from hemo_ros.solver.timestepping import BDF2, GALERKIN, TimeScheme, theta_method
 from hemo_ros.solver.walls import WallSet
 
@@ -32,10 +33,6 @@ U_SCALE = 1.0            # velocity scale [m/s]
 MAX_INLET_FLOW = 2.0e-3  # |q| above 120 l/min is rejected as a unit error [m^3/s]
 ROW_NAMES = ('mass', 'momentum', 'wall law')
 MAX_TANGENT_AGE = 10     # steps a factorised tangent is kept at most (modified Newton)
-# SuperLU threshold pivoting: keep the diagonal unless it is below 0.1 x the column's largest
-# entry. On the scaled system this cuts ADAN56's LU fill from 85k to 55k and the factorisation
-# time by about 1/3 (the default 1.0 pivots for size alone); solve residuals stay ~1e-16.
-PIVOT_THRESHOLD = 0.1
 
 
 class SolverDivergence(RuntimeError):
@@ -75,17 +72,20 @@ class Simulation:
         self.tol = case.solver.newton_tol
         self.max_newton = case.solver.max_newton
         self.reuse_jacobian = case.solver.reuse_jacobian
-        self._lu, self._rho, self._lu_age = None, None, 0
         self.max_tangent_age = MAX_TANGENT_AGE
         self.factorisations = 0
         self.ndofs = self.bnd.ndofs
+        self._last_rs = np.zeros(self.ndofs)
         self._build_pattern()
+        self._stepper = CompiledStepper(self)
         self._dt = 0.0
         self.dt = case.solver.dt
         self._base_R = (self.bnd.wk.R1.copy(), self.bnd.wk.R2.copy(), self.bnd.res.R1.copy())
         self._pending_resistance: float | None = None
         self.t = 0.0
         self._probes = self._locate_probes()
+        self._probe_nodes = np.array([n for n, _ in self._probes.values()], dtype=int)
+        self._probe_basis = np.array([b for _, b in self._probes.values()])
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -137,7 +137,7 @@ class Simulation:
         if not value > 0.0:
             raise ValueError('`dt` must be positive.')
         self._dt = float(value)
-        self._lu, self._rho = None, None
+        self._stepper.rescale()
         if hasattr(self, 'x'):
             self._x_prev = self._x_prev2 = self.x.copy()   # no extrapolation across a dt change
             self._history = False
@@ -259,96 +259,41 @@ class Simulation:
         return theta_method(self.theta)
 
     def step(self) -> StepInfo:
-        """Advance one time step; raise SolverDivergence (state unchanged) on failure."""
+        """Advance one time step; raise SolverDivergence (state unchanged) on failure.
+
+        Newton-Raphson from a quadratic extrapolation of the last three states, compiled in
+        one call (``kernels.newton_step``). With ``reuse_jacobian`` the factorised tangent of
+        an earlier iteration (or step) is kept while that is cheaper than rebuilding it
+        (modified Newton: the iterations a rebuilt tangent would save at the observed
+        contraction are weighed against its cost, taken as ``2 + ndofs / 900`` iterations);
+        if the iterations fail, the step is retried with a tangent rebuilt from the predictor.
+        """
         t_new = self.t + self.dt
         clocks = [c.snapshot() for c in self.clocks]
         beat_before = self.clocks[0].beat_index
-        try:
-            ctx = self._context(t_new)
-            x, iterations, res = self._newton(ctx, t_new)
-        except SolverDivergence:
+        inflow = np.array([c.value(t_new) for c in self.clocks])
+        p0, k = self.walls.step_terms(self.dt)
+        x = np.empty(self.ndofs)
+        rs = self._last_rs
+        status, iterations, res = self._stepper.step(self.x, self._x_prev, self._x_prev2,
+                                                     inflow, self._scheme(), p0, k, x, rs)
+        if status != kernels.OK:
             self.clocks = clocks
-            raise
+            self._fail(rs, t_new, self._failure(status, rs))
         new_beat = self.clocks[0].beat_index != beat_before
         self._commit(x, t_new, new_beat)
         return StepInfo(iterations, res, new_beat)
 
-    def _newton(self, ctx: dict, t_new: float) -> tuple[np.ndarray, int, float]:
-        """Newton-Raphson from a quadratic extrapolation of the last three states.
-
-        With ``reuse_jacobian`` the factorised tangent of an earlier iteration (or step)
-        is kept while that is cheaper than rebuilding it (modified Newton, see
-        ``_worth_refactoring``); if the iterations fail, the step is retried with a
-        tangent rebuilt from the predictor.
-        """
-        x0 = 3.0 * (self.x - self._x_prev) + self._x_prev2     # quadratic predictor
-        nA = slice(0, 3 * self.mesh.nnodes, 3)
-        x0[nA] = np.maximum(x0[nA], 0.5 * self.x[nA])
-        result = self._iterate(x0, ctx, t_new, reuse=self.reuse_jacobian)
-        if result is None and self.reuse_jacobian:
-            result = self._iterate(x0, ctx, t_new, reuse=False)
-        if result is None:
-            self._fail(self._last_rs, t_new, f'Newton did not converge in {self.max_newton} '
-                       f'iterations (scaled residual {np.max(np.abs(self._last_rs)):.2e}, '
-                       f'tolerance {self.tol:.1e})')
-        return result
-
-    def _iterate(self, x: np.ndarray, ctx: dict, t_new: float,
-                 reuse: bool) -> tuple[np.ndarray, int, float] | None:
-        """Newton iterations from ``x``; None if not converged in ``max_newton``."""
-        dx_norm = np.inf
-        if self._lu_age >= self.max_tangent_age:
-            self._lu = None
-        lu = self._lu if reuse else None
-        rho = self._rho if reuse else None
-        nA = slice(0, 3 * self.mesh.nnodes, 3)
-        for it in range(self.max_newton + 1):
-            r, dpdA = self._residual(x, ctx)
-            rs = r * self.row_scale
-            r_norm = float(np.max(np.abs(rs)))
-            self._last_rs = rs
-            if not np.isfinite(r_norm):
-                self._fail(rs, t_new, 'residual is not finite')
-            if r_norm < self.tol and dx_norm < np.sqrt(self.tol):
-                self._lu, self._rho = lu, rho
-                self._lu_age += 1
-                return x, it, r_norm
-            if it == self.max_newton:
-                return None
-            fresh = lu is None or self._worth_refactoring(rho, r_norm)
-            if fresh:
-                lu, rho = splu(self._matrix(x, dpdA, ctx), diag_pivot_thresh=PIVOT_THRESHOLD), None
-                self.factorisations += 1
-                self._lu_age = 0
-            dxs = lu.solve(-rs)
-            new_dx = float(np.max(np.abs(dxs)))
-            if not fresh and np.isfinite(dx_norm):
-                rho = new_dx / max(dx_norm, 1e-300)
-            dx_norm = new_dx
-            x = x + dxs * self.col_scale
-            if np.any(x[nA] <= 0.0):
-                if reuse:
-                    return None
-                self._fail(np.where(x[0:3 * self.mesh.nnodes] <= 0, 1.0, 0.0), t_new,
-                           'lumen area became non-positive')
-        return None
-
-    def _worth_refactoring(self, rho: float | None, r_norm: float) -> bool:
-        """Modified-Newton policy: is a new tangent cheaper than iterating with the old one.
-
-        The iterations a rebuilt tangent would save, at the observed contraction ``rho``
-        of the kept one, are weighed against its cost.
-
-        A factorisation is taken to cost ``2 + ndofs / 900`` residual-and-solve iterations
-        (measured: 173 DOFs about 2, 5848 DOFs about 8 on this machine); a fresh tangent
-        converges in about 2 iterations.
-        """
-        if rho is None:
-            return False
-        if rho >= 0.5:
-            return True
-        remaining = np.log(self.tol / r_norm) / np.log(rho) if r_norm > self.tol else 0.0
-        return remaining - 2.0 > 2.0 + self.ndofs / 900.0
+    def _failure(self, status: int, rs: np.ndarray) -> str:
+        """What went wrong in a failed compiled step, for SolverDivergence."""
+        if status == kernels.NOT_FINITE:
+            return 'residual is not finite (or a tube law left its domain)'
+        if status == kernels.AREA_NONPOSITIVE:
+            return 'lumen area became non-positive'
+        if status == kernels.PIVOT_LOST:
+            return 'the tangent became singular'
+        return (f'Newton did not converge in {self.max_newton} iterations (scaled residual '
+                f'{np.max(np.abs(rs)):.2e}, tolerance {self.tol:.1e})')
 
     def _fail(self, rs: np.ndarray, t_new: float, detail: str) -> None:
         """Raise SolverDivergence at the DOF with the largest scaled residual."""
@@ -405,12 +350,11 @@ class Simulation:
 
     def probe_values(self) -> dict[str, tuple[float, float, float]]:
         """(p, q, A) at every probe, interpolated with the element shape functions."""
-        X = self.x[0:3 * self.mesh.nnodes].reshape(-1, 3)
-        out = {}
-        for name, (nodes, N) in self._probes.items():
-            v = N @ X[nodes]
-            out[name] = (float(v[P_]), float(v[Q_]), float(v[A_]))
-        return out
+        if not self._probes:
+            return {}
+        nodes, N = self._probe_nodes, self._probe_basis
+        V = np.einsum('pk,pkf->pf', N, self.x[0:3 * self.mesh.nnodes].reshape(-1, 3)[nodes])
+        return {name: (p, q, A) for name, (A, q, p) in zip(self._probes, V.tolist())}
 
     def segment_wall_stress(self, name: str) -> np.ndarray:
         """Circumferential wall stress sigma_tt [Pa] at the nodes of vessel ``name``.

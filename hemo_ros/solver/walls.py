@@ -41,6 +41,7 @@ class WallSet:
         for idx, law in self.groups:
             self.A_ref[idx] = law.A_ref
         self.state: list[Any] = [None] * len(self.groups)
+        self._terms: tuple | None = None     # (dt, the states, (p0, k)) last computed
 
     def area(self, p: np.ndarray) -> np.ndarray:
         """Equilibrium area [m^2] at nodal pressures ``p`` [Pa]."""
@@ -59,6 +60,27 @@ class WallSet:
         for (idx, law), state in zip(self.groups, self.state):
             p[idx], dpdA[idx] = law.pressure(A[idx], state, dt)
         return p, dpdA
+
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Nodal (form, A_ref, elastic k, Gent J_m) of every tube law, for the compiled step."""
+        form = np.empty(self.nnodes, np.int64)
+        k_el, jm = np.empty(self.nnodes), np.zeros(self.nnodes)
+        for idx, law in self.groups:
+            form[idx] = law.form
+            k_el[idx], jm[idx] = law.elastic_terms()
+        return form, self.A_ref, k_el, jm
+
+    def step_terms(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Nodal (p0 [Pa], k [Pa]) of every law over the next step (``TubeLaw.step_terms``)."""
+        cached = self._terms
+        if (cached is not None and cached[0] == dt
+                and all(a is b for a, b in zip(cached[1], self.state))):
+            return cached[2]
+        p0, k = np.empty(self.nnodes), np.empty(self.nnodes)
+        for (idx, law), state in zip(self.groups, self.state):
+            p0[idx], k[idx] = law.step_terms(state, dt)
+        self._terms = (dt, tuple(self.state), (p0, k))
+        return p0, k
 
     def elastic_slope(self, A: np.ndarray) -> np.ndarray:
         """Elastic dp/dA [Pa/m^2], for wave speeds and characteristics."""

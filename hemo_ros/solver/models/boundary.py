@@ -1,6 +1,7 @@
 """Boundary models: the periodic inlet waveform and the outlet parameters."""
 from __future__ import annotations
 
+import bisect
 import copy
 
 import numpy as np
@@ -69,10 +70,18 @@ class PeriodicWaveform:
         with np.errstate(over='ignore', divide='ignore'):   # flat stretches: slopes 0
             self._interp = PchipInterpolator(phase3, values3)
         self.mean = float(self._interp.integrate(0.0, 1.0))
+        # the interpolant's pieces as plain lists: one evaluation per time step costs a
+        # bisection and a Horner sum instead of a call into scipy
+        self._breaks = self._interp.x.tolist()
+        self._coef = self._interp.c.T.tolist()
 
     def at_phase(self, phase: float) -> float:
-        """Value at beat phase ``phase`` in [0, 1)."""
-        return float(self._interp(phase % 1.0))
+        """Value at beat phase ``phase`` in [0, 1) (the PCHIP piece that holds it)."""
+        phase %= 1.0
+        i = min(max(bisect.bisect_right(self._breaks, phase) - 1, 0), len(self._coef) - 1)
+        c3, c2, c1, c0 = self._coef[i]
+        h = phase - self._breaks[i]
+        return ((c3 * h + c2) * h + c1) * h + c0
 
 
 class BeatClock:

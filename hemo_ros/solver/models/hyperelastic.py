@@ -27,6 +27,7 @@ from typing import Sequence
 import numpy as np
 
 from hemo_ros.case import Wall
+from hemo_ros.solver.kernels import FORM_GENT
 from hemo_ros.solver.models.wall import WALL_MODELS, TubeLaw
 
 
@@ -44,6 +45,8 @@ class GentTubeLaw(TubeLaw):
     thickness : ndarray, shape (nnodes,)
         Wall thickness H at the reference state [m].
     """
+
+    form = FORM_GENT
 
     def __init__(self, A_ref: np.ndarray, p_ref: np.ndarray, shear_modulus: np.ndarray,
                  jm: np.ndarray, thickness: np.ndarray) -> None:
@@ -71,6 +74,14 @@ class GentTubeLaw(TubeLaw):
             raise ValueError("wall.thickness must be positive for kind 'gent'")
         p_ref = np.array([w.reference_pressure for w in walls])
         return cls(np.pi * R_ref ** 2, p_ref, G, jm, h)
+
+    def step_terms(self, state: None, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(p_ref, G H J_m / R) of the Gent form in the compiled step (see TubeLaw)."""
+        return self.p_ref, self.scale * self.jm
+
+    def elastic_terms(self) -> tuple[np.ndarray, np.ndarray]:
+        """(G H J_m / R [Pa], J_m [-]) of the Gent form in the compiled step."""
+        return self.scale * self.jm, self.jm
 
     def stretch_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """Hoop stretches at which I1 - 3 = J_m (compressive, tensile) [-]."""

@@ -203,14 +203,23 @@ class TwoLayerTubeLaw(TubeLaw):
         hist = np.zeros(self.moduli.shape[:2] + strain.shape)
         return LayeredState(C / self.E_inf, B / self.E_inf, hist, hist.copy(), C, B)
 
-    def pressure(self, A: np.ndarray, state: LayeredState,
-                 dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Pressure [Pa] and dp/dA [Pa/m^2] at the new time level (history ``state``)."""
+    def _affine_terms(self, state: LayeredState, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(k, p_hist) of p = p_ref + k eps + p_hist over the step from ``state``."""
         cache = self._state_cache
         if cache is None or cache[0] is not state or cache[1] != dt:
             E_eff, alpha, beta = self.history_stress(state, dt)
             self._state_cache = cache = (state, dt) + self.lame_coefficients(E_eff, alpha, beta)
-        k, p_hist = cache[2], cache[3]
+        return cache[2], cache[3]
+
+    def step_terms(self, state: LayeredState, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(p_ref + history pressure, effective stiffness) of the new-level law."""
+        k, p_hist = self._affine_terms(state, dt)
+        return self.p_ref + p_hist, k
+
+    def pressure(self, A: np.ndarray, state: LayeredState,
+                 dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Pressure [Pa] and dp/dA [Pa/m^2] at the new time level (history ``state``)."""
+        k, p_hist = self._affine_terms(state, dt)
         s = np.sqrt(A / self.A_ref)
         return self.p_ref + k * (s - 1.0) + p_hist, 0.5 * k / (s * self.A_ref)
 

@@ -222,6 +222,11 @@ class PronyTubeLaw(TubeLaw):
             self._state_cache = cache = (state, dt, effective, hist)
         return cache[2], cache[3]
 
+    def step_terms(self, state: MaxwellState, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(p_ref + history pressure, c E_eff) of the new-level law (see TubeLaw)."""
+        effective, hist = self._affine_terms(state, dt)
+        return self.p_ref + hist, effective
+
     def pressure(self, A: np.ndarray, state: MaxwellState,
                  dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Pressure [Pa] and dp/dA [Pa/m^2] at the new time level (history ``state``)."""
@@ -311,6 +316,13 @@ class KelvinVoigtTubeLaw(TubeLaw):
     def update_state(self, A: np.ndarray, state: np.ndarray, dt: float) -> np.ndarray:
         """Committed strain after a converged step ending at ``A`` [m^2]."""
         return np.sqrt(np.asarray(A, dtype=float) / self.A_ref) - 1.0
+
+    def step_terms(self, state: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(p_ref - eta eps_old, stiffness + eta), eta = c phi / dt, of the new-level law."""
+        if not dt > 0.0:
+            raise ValueError(f'dt must be positive, got {dt!r}')
+        eta = self.viscous_stiffness / dt
+        return self.p_ref - eta * state, self.stiffness + eta
 
     def pressure(self, A: np.ndarray, state: np.ndarray,
                  dt: float) -> tuple[np.ndarray, np.ndarray]:

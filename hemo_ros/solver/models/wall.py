@@ -20,6 +20,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from hemo_ros.case import Wall
+from hemo_ros.solver.kernels import FORM_OLUFSEN, FORM_ROOT
 
 
 class TubeLaw:
@@ -34,6 +35,8 @@ class TubeLaw:
     p_ref : ndarray, shape (nnodes,)
         Reference pressure [Pa].
     """
+
+    form = FORM_ROOT   # shape of p(A) over one step, for the compiled step (kernels.py)
 
     def __init__(self, A_ref: np.ndarray, stiffness: np.ndarray, p_ref: np.ndarray) -> None:
         self.A_ref = np.asarray(A_ref, dtype=float)
@@ -67,6 +70,18 @@ class TubeLaw:
         """Pressure [Pa] and dp/dA [Pa/m^2] at the new time level."""
         return self.elastic_pressure(A)
 
+    def step_terms(self, state: Any, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(p0 [Pa], k [Pa]) of the new-level law p = p0 + k f(s) of ``form``, s = sqrt(A/A_ref).
+
+        The history ``state`` and ``dt`` are fixed over a step, so ``pressure`` is this
+        function of A alone (f = s - 1 for the linear elastic and viscoelastic laws).
+        """
+        return self.p_ref, self.stiffness
+
+    def elastic_terms(self) -> tuple[np.ndarray, np.ndarray]:
+        """(k [Pa], Gent limit J_m [-]; 0 for other forms) of ``elastic_pressure`` in ``form``."""
+        return self.stiffness, np.zeros_like(self.stiffness)
+
     def area(self, p: np.ndarray) -> np.ndarray:
         """Equilibrium lumen area [m^2] at pressure ``p`` [Pa] (inverse elastic law)."""
         s = 1.0 + (np.asarray(p, dtype=float) - self.p_ref) / self.stiffness
@@ -88,6 +103,8 @@ class OlufsenTubeLaw(TubeLaw):
     Olufsen M.S. et al. (2000) Ann. Biomed. Eng. 28:1281-1299, eqs. (5)-(6); the default
     material model of SimVascular's svOneDSolver.
     """
+
+    form = FORM_OLUFSEN
 
     @classmethod
     def from_specs(cls, walls: Sequence[Wall], R_ref: np.ndarray) -> 'OlufsenTubeLaw':

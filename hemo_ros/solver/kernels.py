@@ -1,0 +1,681 @@
+"""Compiled time step of the 1D network: assembly, boundary rows, sparse LU and Newton.
+
+One call of :func:`newton_step` advances the whole network by one step: the quantities frozen
+over the step (old-level integrals, characteristic directions), the Newton iterations with the
+modified-Newton policy, the residual and tangent of every row (Galerkin, tube law, inlet,
+outlets, junctions) and the factorisation and solves. The equations and the row layout are
+those of :mod:`hemo_ros.solver.assembly` and :mod:`hemo_ros.solver.conditions`, which stay as
+the readable reference implementation; ``test/test_kernels.py`` checks that both give the same
+residual and tangent to round-off on every shipped case.
+
+Arguments are grouped in tuples of arrays built once by
+:class:`hemo_ros.solver.stepper.CompiledStepper`:
+
+* ``fe``: element data (enodes, W, dz, N, dN, delta, k0, k1, mass_local) and the
+  friction of shear-thinning blood (viscosity table, profile order, wall-layer thickness,
+  density);
+* ``bc``: boundary and junction index arrays and parameters (see ``conditions``);
+* ``wall``: nodal tube-law form, A_ref, elastic stiffness, Gent limit;
+* ``pat``: the fixed COO pattern mapped to CSC, and the scaling;
+* ``lu``: permuted pattern, L and U storage (numeric values overwritten in place) and the
+  last assembled tangent (CSC data of A).
+
+Compiled with numba (``cache=True``): the machine code is cached in ``__pycache__`` next to
+this file, or, where the installed package is not writable, in numba's user-wide cache
+(``~/.cache/numba``; ``NUMBA_CACHE_DIR`` overrides both), so only the first start compiles.
+"""
+from __future__ import annotations
+
+from numba import njit
+import numpy as np
+
+A_, Q_, P_ = 0, 1, 2
+FORM_ROOT, FORM_OLUFSEN, FORM_GENT = 0, 1, 2
+
+OK, NOT_CONVERGED, NOT_FINITE, AREA_NONPOSITIVE, PIVOT_LOST = 0, 1, 2, 3, 4
+
+
+# --------------------------------------------------------------------------- tube laws
+@njit(cache=True)
+def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
+    """Nodal pressure [Pa] and dp/dA [Pa/m^2] of the step's tube laws, written in place.
+
+    ``form`` selects p = p0 + k (s - 1) (linear elastic and viscoelastic laws, with the
+    step's history in p0 and the effective stiffness in k), p0 + k (1 - 1/s) (Olufsen) or the
+    Gent law p0 + k (1 - s^-4) / (jm - (s - 1/s)^2), with s = sqrt(A / A_ref).
+    Returns False if an area lies beyond the Gent law's limiting extensibility.
+    """
+    ok = True
+    for i in range(A.size):
+        s = np.sqrt(A[i] / A_ref[i])
+        f = form[i]
+        if f == FORM_ROOT:
+            p[i] = p0[i] + k[i] * (s - 1.0)
+            dpdA[i] = 0.5 * k[i] / (s * A_ref[i])
+        elif f == FORM_OLUFSEN:
+            so = 1.0 / s
+            p[i] = p0[i] + k[i] * (1.0 - so)
+            dpdA[i] = 0.5 * k[i] * so / A[i]
+        else:
+            x = s - 1.0 / s
+            den = jm[i] - x * x
+            if den <= 0.0:
+                ok = False
+                den = 1e-300
+            num = 1.0 - s ** -4
+            dnum = 4.0 * s ** -5
+            dden = -2.0 * x * (1.0 + s ** -2)
+            p[i] = p0[i] + k[i] * num / den
+            dpdA[i] = k[i] * (dnum * den - num * dden) / (den * den) / (2.0 * s * A_ref[i])
+    return ok
+
+
+@njit(cache=True)
+def elastic_slope(A, wall):
+    """Elastic dp/dA [Pa/m^2] at nodal areas ``A``, for wave speeds and characteristics."""
+    form, A_ref, k_el, jm = wall
+    p = np.empty(A.size)
+    slope = np.empty(A.size)
+    wall_pressure(A, form, A_ref, np.zeros(A.size), k_el, jm, p, slope)
+    return slope
+
+
+# --------------------------------------------------------------------- Galerkin terms
+@njit(cache=True)
+def point_fields(x, fe, F):
+    """A, dA/dz, q, dq/dz, dp/dz at every quadrature point into ``F`` (5, nelems, nqp)."""
+    enodes, W, dz, N, dN = fe[0], fe[1], fe[2], fe[3], fe[4]
+    ne, nqp = W.shape
+    for e in range(ne):
+        b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
+        for g in range(nqp):
+            n0, n1, n2 = N[0, g], N[1, g], N[2, g]
+            d0, d1, d2 = dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e]
+            F[0, e, g] = x[b0] * n0 + x[b1] * n1 + x[b2] * n2
+            F[1, e, g] = x[b0] * d0 + x[b1] * d1 + x[b2] * d2
+            F[2, e, g] = x[b0 + 1] * n0 + x[b1 + 1] * n1 + x[b2 + 1] * n2
+            F[3, e, g] = x[b0 + 1] * d0 + x[b1 + 1] * d1 + x[b2 + 1] * d2
+            F[4, e, g] = x[b0 + 2] * d0 + x[b1 + 2] * d1 + x[b2 + 2] * d2
+
+
+@njit(cache=True)
+def viscosity_table(gd, tab):
+    """Mu [Pa s] and d mu / d gd [Pa s^2] at shear rate ``gd`` from a Hermite table.
+
+    ``tab`` rows: ln gd nodes (equally spaced), mu, d mu / d ln gd. Cubic Hermite in ln gd
+    inside the table; below its first node the law's value there (a Newtonian core), above
+    its last node linear in ln gd.
+    """
+    lg, mu, dmu = tab[0], tab[1], tab[2]
+    m = lg.size
+    if gd <= 0.0 or np.log(gd) <= lg[0]:
+        return mu[0], 0.0
+    u = np.log(gd)
+    if u >= lg[m - 1]:
+        return mu[m - 1] + dmu[m - 1] * (u - lg[m - 1]), dmu[m - 1] / gd
+    h = lg[1] - lg[0]
+    i = min(int((u - lg[0]) / h), m - 2)
+    s = (u - lg[i]) / h
+    s2, s3 = s * s, s * s * s
+    val = ((2 * s3 - 3 * s2 + 1) * mu[i] + (s3 - 2 * s2 + s) * h * dmu[i]
+           + (-2 * s3 + 3 * s2) * mu[i + 1] + (s3 - s2) * h * dmu[i + 1])
+    der = ((6 * s2 - 6 * s) * (mu[i] - mu[i + 1]) / h + (3 * s2 - 4 * s + 1) * dmu[i]
+           + (3 * s2 - 2 * s) * dmu[i + 1])
+    return val, der / gd
+
+
+@njit(cache=True)
+def _friction(e, q, A, fe):
+    """K_R [m^2/s], dK/dq [1/m] and dK/dA [1/s] of element ``e`` at (q, A).
+
+    Newtonian blood (empty table): K_R = k0 + k1 sqrt(A). Shear-thinning blood: the viscosity
+    at the assumed profile's wall shear rate (``rheology_pipe.effective_friction``), from the
+    polynomial profile of order ``gamma`` or, where ``layer`` > 0, the flat profile with a
+    wall layer of that thickness [m] (``effective_friction_flat``).
+    """
+    k0, k1, tab, gamma, layer, rho = fe[6], fe[7], fe[9], fe[10], fe[11], fe[12][0]
+    if tab.shape[1] == 0:
+        if k1[e] == 0.0:
+            return k0[e], 0.0, 0.0
+        sA = np.sqrt(A)
+        return k0[e] + k1[e] * sA, 0.0, 0.5 * k1[e] / sA
+    sign = 1.0 if q > 0.0 else (-1.0 if q < 0.0 else 0.0)
+    if layer[e] > 0.0:
+        d = layer[e]
+        R = np.sqrt(A / np.pi)
+        gd = abs(q) / (A * d)
+        mu, dmu = viscosity_table(gd, tab)
+        c = 2.0 * np.pi / (rho * d)
+        return (c * R * mu, c * R * dmu * sign / (A * d),
+                c * (mu * R / (2.0 * A) - R * dmu * gd / A))
+    g = gamma[e]
+    gd = (g + 2.0) * abs(q) * np.sqrt(np.pi) / A ** 1.5
+    mu, dmu = viscosity_table(gd, tab)
+    c = 2.0 * np.pi * (g + 2.0) / rho
+    dgd_dq = (g + 2.0) * sign * np.sqrt(np.pi) / A ** 1.5
+    return c * mu, c * dmu * dgd_dq, c * dmu * (-1.5 * gd / A)
+
+
+@njit(cache=True)
+def _add_integrands(F, fe, rho, weight, out):
+    """out[:, 0] += weight * dq/dz, out[:, 1] += weight * (momentum spatial terms)."""
+    delta = fe[5]
+    ne, nqp = F.shape[1], F.shape[2]
+    for e in range(ne):
+        d = delta[e]
+        for g in range(nqp):
+            A, dA, q, dq, dp = F[0, e, g], F[1, e, g], F[2, e, g], F[3, e, g], F[4, e, g]
+            K = _friction(e, q, A, fe)[0]
+            fM = d * (2.0 * q * dq / A - q * q * dA / (A * A)) + A * dp / rho + K * q / A
+            out[e, 0, g] += weight * dq
+            out[e, 1, g] += weight * fM
+
+
+@njit(cache=True)
+def old_terms(x_old, x_older, dt, scheme, fe, rho):
+    """Known part of the time-discrete integrands, shape (nelems, 2, nqp)."""
+    a1, a2, w_old = scheme[1], scheme[2], scheme[4]
+    ne, nqp = fe[1].shape
+    F = np.empty((5, ne, nqp))
+    point_fields(x_old, fe, F)
+    old = np.zeros((ne, 2, nqp))
+    _add_integrands(F, fe, rho, w_old, old)
+    old[:, 0, :] += (a1 / dt) * F[0]
+    old[:, 1, :] += (a1 / dt) * F[2]
+    if a2 != 0.0:
+        point_fields(x_older, fe, F)
+        old[:, 0, :] += (a2 / dt) * F[0]
+        old[:, 1, :] += (a2 / dt) * F[2]
+    return old
+
+
+@njit(cache=True)
+def _trial(x, x_old, tau, out):
+    """x_old + tau (x - x_old) into ``out`` (``x`` itself for tau = 1)."""
+    if tau == 1.0:
+        out[:] = x
+    else:
+        for i in range(x.size):
+            out[i] = x_old[i] + tau * (x[i] - x_old[i])
+
+
+@njit(cache=True)
+def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, work):
+    """Galerkin mass and momentum residuals (nnodes,) each of the time-discrete system.
+
+    One pass over the elements: the trial states x_old + tau (x - x_old) at the element's
+    nodes, the integrands at its quadrature points, the scatter into the nodal rows.
+    """
+    enodes, W, dz, N, dN, delta = fe[0], fe[1], fe[2], fe[3], fe[4], fe[5]
+    ne, nqp = W.shape
+    c = scheme[0] / dt
+    rm = np.zeros(nnodes)
+    rM = np.zeros(nnodes)
+    v = np.empty(9)
+    fa = np.empty(nqp)
+    fq = np.empty(nqp)
+    for e in range(ne):
+        d, ze = delta[e], dz[e]
+        for g in range(nqp):
+            fa[g] = old[e, 0, g]
+            fq[g] = old[e, 1, g]
+        for t in range(taus.size + 1):
+            tau = taus[t] if t < taus.size else 1.0
+            for i in range(3):
+                b = 3 * enodes[e, i]
+                for f in range(3):
+                    v[3 * i + f] = x_old[b + f] + tau * (x[b + f] - x_old[b + f])
+            for g in range(nqp):
+                n0, n1, n2 = N[0, g], N[1, g], N[2, g]
+                A = v[0] * n0 + v[3] * n1 + v[6] * n2
+                q = v[1] * n0 + v[4] * n1 + v[7] * n2
+                if t == taus.size:       # the new-level time derivative terms
+                    fa[g] += c * A
+                    fq[g] += c * q
+                    continue
+                d0, d1, d2 = dN[0, g] * ze, dN[1, g] * ze, dN[2, g] * ze
+                dA = v[0] * d0 + v[3] * d1 + v[6] * d2
+                dq = v[1] * d0 + v[4] * d1 + v[7] * d2
+                dp = v[2] * d0 + v[5] * d1 + v[8] * d2
+                K = _friction(e, q, A, fe)[0]
+                iA = 1.0 / A
+                fM = d * q * iA * (2.0 * dq - q * dA * iA) + A * dp / rho + K * q * iA
+                fa[g] += wts[t] * dq
+                fq[g] += wts[t] * fM
+        for i in range(3):
+            n = enodes[e, i]
+            sa = sq = 0.0
+            for g in range(nqp):
+                wn = W[e, g] * N[i, g]
+                sa += wn * fa[g]
+                sq += wn * fq[g]
+            rm[n] += sa
+            rM[n] += sq
+    return rm, rM
+
+
+@njit(cache=True)
+def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work):
+    """Tangent of the Galerkin rows in the blocks (mass-A, mass-q, mom-A, mom-q, mom-p).
+
+    ``out`` has shape (5, nelems, 9), local entry i * 3 + j (test i, trial j).
+    """
+    W, dz, N, dN, delta, mass_local = fe[1], fe[2], fe[3], fe[4], fe[5], fe[8]
+    ne, nqp = W.shape
+    c = scheme[0] / dt
+    F = np.empty((5, ne, nqp))
+    out[:] = 0.0
+    out[0] = c * mass_local
+    out[3] = c * mass_local
+    for t in range(taus.size):
+        s = wts[t] * taus[t]
+        _trial(x, x_old, taus[t], work)
+        point_fields(work, fe, F)
+        for e in range(ne):
+            d = delta[e]
+            for g in range(nqp):
+                A, dA, q, dq, dp = F[0, e, g], F[1, e, g], F[2, e, g], F[3, e, g], F[4, e, g]
+                K, dK_dq, dK_dA = _friction(e, q, A, fe)
+                f_A = (d * (-2.0 * q * dq / A ** 2 + 2.0 * q * q * dA / A ** 3) + dp / rho
+                       + q * (dK_dA / A - K / A ** 2))
+                f_dA = -d * q * q / A ** 2
+                f_q = d * (2.0 * dq / A - 2.0 * q * dA / A ** 2) + (K + q * dK_dq) / A
+                f_dq = 2.0 * d * q / A
+                f_dp = A / rho
+                w = s * W[e, g]
+                wz = w * dz[e]
+                for i in range(3):
+                    for j in range(3):
+                        nn_ = N[i, g] * N[j, g]
+                        nd = N[i, g] * dN[j, g]
+                        ij = 3 * i + j
+                        out[1, e, ij] += wz * nd
+                        out[2, e, ij] += w * f_A * nn_ + wz * f_dA * nd
+                        out[3, e, ij] += w * f_q * nn_ + wz * f_dq * nd
+                        out[4, e, ij] += wz * f_dp * nd
+
+
+# ------------------------------------------------------------------- boundary rows
+@njit(cache=True)
+def characteristic(x, delta, slope, nodes, side, rho):
+    """l_A of the characteristic leaving (side +1 at a distal end) or entering, per node."""
+    out = np.empty(nodes.size)
+    for k in range(nodes.size):
+        n = nodes[k]
+        A, q = x[3 * n + A_], x[3 * n + Q_]
+        d, u = delta[n], q / A
+        s = np.sqrt(A * slope[n] / rho + d * (d - 1.0) * u * u)
+        out[k] = (d * u + side[k] * s) - 2.0 * d * u
+    return out
+
+
+@njit(cache=True)
+def _kinetic(A, q, rho, total):
+    """Rho u^2 / 2 and its derivatives (dA, dq) for total-pressure junctions, else 0."""
+    if not total:
+        return 0.0, 0.0, 0.0
+    return 0.5 * rho * (q / A) ** 2, -rho * q * q / A ** 3, rho * q / A ** 2
+
+
+@njit(cache=True)
+def boundary_residual(x, x_old, x_older, inflow, l_in, dt, scheme, bc, rho, r):
+    """Write the inlet, outlet, junction and Windkessel rows of ``r`` in place."""
+    (inlet_nodes, inlet_vel, wk_nodes, R1, C, R2, pven, pc, res_nodes, res_R1, res_pven,
+     nr_nodes, flow_nodes, flow_value, j_first, j_nodes, j_signs, j_index, j_rest,
+     j_rest_first, total) = bc
+    a0, a1, a2, th = scheme[0], scheme[1], scheme[2], scheme[3]
+    for k in range(inlet_nodes.size):
+        b = 3 * inlet_nodes[k]
+        scale = x[b + A_] if inlet_vel[k] else 1.0
+        r[b + Q_] = x[b + Q_] - scale * inflow[k]
+    for k in range(wk_nodes.size):
+        b, d = 3 * wk_nodes[k], pc[k]
+        q = x[b + Q_]
+        r[b + Q_] = x[b + P_] - x[d] - R1[k] * q
+        rate = (a0 * x[d] + a1 * x_old[d] + a2 * x_older[d]) / dt
+        r[d] = (C[k] * rate - th * (q - (x[d] - pven[k]) / R2[k])
+                - (1.0 - th) * (x_old[b + Q_] - (x_old[d] - pven[k]) / R2[k]))
+    for k in range(res_nodes.size):
+        b = 3 * res_nodes[k]
+        r[b + Q_] = x[b + P_] - res_pven[k] - res_R1[k] * x[b + Q_]
+    for k in range(nr_nodes.size):
+        b = 3 * nr_nodes[k]
+        r[b + Q_] = l_in[k] * (x[b + A_] - x_old[b + A_]) + (x[b + Q_] - x_old[b + Q_])
+    for k in range(flow_nodes.size):
+        b = 3 * flow_nodes[k]
+        r[b + Q_] = x[b + Q_] - flow_value[k]
+    for k in range(j_first.size):
+        r[3 * j_first[k] + Q_] = 0.0
+    for k in range(j_nodes.size):
+        r[3 * j_first[j_index[k]] + Q_] += j_signs[k] * x[3 * j_nodes[k] + Q_]
+    for k in range(j_rest.size):
+        f, n = 3 * j_rest_first[k], 3 * j_rest[k]
+        kf = _kinetic(x[f + A_], x[f + Q_], rho, total)[0]
+        kn = _kinetic(x[n + A_], x[n + Q_], rho, total)[0]
+        r[n + Q_] = (x[f + P_] + kf) - (x[n + P_] + kn)
+
+
+@njit(cache=True)
+def boundary_values(x, inflow, l_in, dt, scheme, bc, rho, out):
+    """Tangent entries of the boundary rows, in the order of ``BoundaryRows.rows/cols``."""
+    (inlet_nodes, inlet_vel, wk_nodes, R1, C, R2, pven, pc, res_nodes, res_R1, res_pven,
+     nr_nodes, flow_nodes, flow_value, j_first, j_nodes, j_signs, j_index, j_rest,
+     j_rest_first, total) = bc
+    a0, th = scheme[0], scheme[3]
+    m = 0
+    nb = inlet_nodes.size
+    for k in range(nb):
+        out[m + k] = 1.0
+        out[m + nb + k] = -inflow[k] if inlet_vel[k] else 0.0
+    m += 2 * nb
+    for nodes, R in ((wk_nodes, R1), (res_nodes, res_R1)):
+        n = nodes.size
+        for k in range(n):
+            out[m + k] = 1.0
+            out[m + n + k] = -R[k]
+        m += 2 * n
+    nw = wk_nodes.size
+    for k in range(nw):
+        out[m + k] = -1.0
+        out[m + nw + k] = C[k] * a0 / dt + th / R2[k]
+        out[m + 2 * nw + k] = -th
+    m += 3 * nw
+    n = nr_nodes.size
+    for k in range(n):
+        out[m + k] = l_in[k]
+        out[m + n + k] = 1.0
+    m += 2 * n
+    for k in range(flow_nodes.size):
+        out[m + k] = 1.0
+    m += flow_nodes.size
+    for k in range(j_nodes.size):
+        out[m + k] = j_signs[k]
+    m += j_nodes.size
+    n = j_rest.size
+    for nodes, sign in ((j_rest_first, 1.0), (j_rest, -1.0)):
+        for k in range(n):
+            b = 3 * nodes[k]
+            _, kA, kq = _kinetic(x[b + A_], x[b + Q_], rho, total)
+            out[m + k] = sign
+            out[m + n + k] = sign * kA
+            out[m + 2 * n + k] = sign * kq
+        m += 3 * n
+
+
+# ------------------------------------------------------------------ global system
+@njit(cache=True)
+def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc,
+             wall, p0, k, end_nodes, rho, r, dpdA, work):
+    """Full residual at trial state ``x`` into ``r``; nodal dp/dA into ``dpdA``.
+
+    Returns False where a tube law is evaluated outside its domain.
+    """
+    nn = dpdA.size
+    rm, rM = galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nn, work)
+    A = x[0:3 * nn:3].copy()
+    p = np.empty(nn)
+    ok = wall_pressure(A, wall[0], wall[1], p0, k, wall[3], p, dpdA)
+    for n in range(nn):
+        r[3 * n + A_] = rm[n]
+        r[3 * n + Q_] = rM[n]
+        r[3 * n + P_] = x[3 * n + P_] - p[n]
+    for m in range(end_nodes.size):
+        e = end_nodes[m]
+        r[3 * e + A_] = l_end[m] * rm[e] + rM[e]
+    boundary_residual(x, x_old, x_older, inflow, l_in, dt, scheme, bc, rho, r)
+    return ok
+
+
+@njit(cache=True)
+def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc, rho,
+                pat, nbnd, gal, work):
+    """Scaled tangent values in CSC order of the fixed pattern."""
+    mass_end, mass_end_idx, coo_to_csc, entry_scale, nnz = pat[0], pat[1], pat[2], pat[3], pat[4]
+    galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, gal, work)
+    flat = gal.ravel()
+    for m in range(mass_end.size):
+        flat[mass_end[m]] *= l_end[mass_end_idx[m]]
+    nn = dpdA.size
+    ng = flat.size
+    bvals = np.empty(nbnd)
+    boundary_values(x, inflow, l_in, dt, scheme, bc, rho, bvals)
+    data = np.zeros(nnz)
+    for m in range(ng):
+        data[coo_to_csc[m]] += flat[m] * entry_scale[m]
+    for n in range(nn):
+        data[coo_to_csc[ng + n]] += entry_scale[ng + n]
+        data[coo_to_csc[ng + nn + n]] -= dpdA[n] * entry_scale[ng + nn + n]
+    off = ng + 2 * nn
+    for m in range(nbnd):
+        data[coo_to_csc[off + m]] += bvals[m] * entry_scale[off + m]
+    return data
+
+
+# --------------------------------------------------------------- sparse LU (fixed order)
+@njit(cache=True)
+def lu_symbolic(B_indptr, B_rows, n, capacity):
+    """Patterns of L (strictly lower) and U (strictly upper) of B = L U without pivoting.
+
+    Column j of U holds the rows k < j reached from B's column j through the columns of L
+    already known (sorted ascending); L's column j the rows > j. Returns the CSC index
+    arrays, or empty ones if the pattern exceeds ``capacity`` or a diagonal is missing.
+    """
+    mark = np.zeros(n, np.bool_)
+    L_indptr = np.zeros(n + 1, np.int64)
+    U_indptr = np.zeros(n + 1, np.int64)
+    L_rows = np.empty(capacity, np.int64)
+    U_rows = np.empty(capacity, np.int64)
+    nl = nu = 0
+    for j in range(n):
+        for p in range(B_indptr[j], B_indptr[j + 1]):
+            mark[B_rows[p]] = True
+        for kk in range(j):
+            if mark[kk]:
+                for p in range(L_indptr[kk], L_indptr[kk + 1]):
+                    mark[L_rows[p]] = True
+        if not mark[j]:
+            return L_indptr, L_rows[:0], U_indptr, U_rows[:0]
+        for i in range(n):
+            if mark[i]:
+                mark[i] = False
+                if i < j:
+                    if nu >= capacity:
+                        return L_indptr, L_rows[:0], U_indptr, U_rows[:0]
+                    U_rows[nu] = i
+                    nu += 1
+                elif i > j:
+                    if nl >= capacity:
+                        return L_indptr, L_rows[:0], U_indptr, U_rows[:0]
+                    L_rows[nl] = i
+                    nl += 1
+        L_indptr[j + 1] = nl
+        U_indptr[j + 1] = nu
+    return L_indptr, L_rows[:nl].copy(), U_indptr, U_rows[:nu].copy()
+
+
+@njit(cache=True)
+def lu_numeric(data, lu):
+    """Refactorise in place: B = Pr A Pc from CSC ``data`` of A, then B = L U.
+
+    Returns False if a pivot falls below 1e-10 of its column's largest entry (the fixed
+    row order no longer suits the matrix; the caller re-pivots).
+    """
+    (to_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
+     perm_r, perm_c, w, _) = lu
+    n = U_diag.size
+    Bv = np.empty(to_B.size)
+    for m in range(to_B.size):
+        Bv[to_B[m]] = data[m]
+    for j in range(n):
+        big = 0.0
+        for p in range(B_indptr[j], B_indptr[j + 1]):
+            w[B_rows[p]] = Bv[p]
+            big = max(big, abs(Bv[p]))
+        for p in range(U_indptr[j], U_indptr[j + 1]):
+            kk = U_rows[p]
+            ukj = w[kk]
+            w[kk] = 0.0
+            U_vals[p] = ukj
+            if ukj != 0.0:
+                for s in range(L_indptr[kk], L_indptr[kk + 1]):
+                    w[L_rows[s]] -= L_vals[s] * ukj
+        piv = w[j]
+        w[j] = 0.0
+        if not abs(piv) > 1e-10 * big:
+            return False
+        U_diag[j] = piv
+        for p in range(L_indptr[j], L_indptr[j + 1]):
+            i = L_rows[p]
+            L_vals[p] = w[i] / piv
+            w[i] = 0.0
+    return True
+
+
+@njit(cache=True)
+def lu_solve(lu, b):
+    """Solve A x = b with the factors of ``lu_numeric``."""
+    (to_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
+     perm_r, perm_c, w, _) = lu
+    n = b.size
+    y = np.empty(n)
+    for i in range(n):
+        y[perm_r[i]] = b[i]
+    for j in range(n):
+        yj = y[j]
+        if yj != 0.0:
+            for p in range(L_indptr[j], L_indptr[j + 1]):
+                y[L_rows[p]] -= L_vals[p] * yj
+    for j in range(n - 1, -1, -1):
+        y[j] /= U_diag[j]
+        yj = y[j]
+        if yj != 0.0:
+            for p in range(U_indptr[j], U_indptr[j + 1]):
+                y[U_rows[p]] -= U_vals[p] * yj
+    x = np.empty(n)
+    for i in range(n):
+        x[i] = y[perm_c[i]]
+    return x
+
+
+# ------------------------------------------------------------------------ one step
+@njit(cache=True)
+def _max_abs(v):
+    m = 0.0
+    for i in range(v.size):
+        a = abs(v[i])
+        if not a <= m:      # NaN propagates
+            m = a
+    return m
+
+
+@njit(cache=True)
+def _worth_refactoring(rho_c, r_norm, tol, ndofs):
+    """Modified-Newton policy of ``Simulation._worth_refactoring`` (rho_c NaN: fresh)."""
+    if np.isnan(rho_c):
+        return False
+    if rho_c >= 0.5:
+        return True
+    remaining = np.log(tol / r_norm) / np.log(rho_c) if r_norm > tol else 0.0
+    return remaining - 2.0 > 2.0 + ndofs / 900.0
+
+
+@njit(cache=True)
+def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho):
+    """What is frozen over a step: l_A at the ends and non-reflecting outlets, old terms.
+
+    The characteristics are taken at the mid-step state extrapolated from the last two.
+    """
+    end_nodes, end_side, nr_nodes = ends
+    nn = node_delta.size
+    x_mid = x_cur + 0.5 * (x_cur - x_prev)
+    for i in range(nn):
+        x_mid[3 * i] = max(x_mid[3 * i], 0.5 * x_cur[3 * i])
+    slope = elastic_slope(x_mid[0:3 * nn:3].copy(), wall)
+    l_end = characteristic(x_mid, node_delta, slope, end_nodes, end_side, rho)
+    l_in = characteristic(x_mid, node_delta, slope, nr_nodes, -np.ones(nr_nodes.size), rho)
+    return l_end, l_in, old_terms(x_cur, x_prev, dt, scheme, fe, rho)
+
+
+@njit(cache=True)
+def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, wall, p0, k,
+                ends, node_delta, rho, pat, nbnd, lu, opts, nstate, x_out, rs_out):
+    """Advance one step from ``x_cur``; the new state goes to ``x_out``.
+
+    ``ends`` = (end_nodes, end_side, nonrefl_nodes); ``opts`` = (tol, max_newton, reuse,
+    max_tangent_age); ``nstate`` = [LU valid, LU age, contraction rho, factorisations]
+    persists across steps. Returns (status, iterations, scaled residual norm); ``rs_out``
+    holds the last scaled residual (or the non-positive-area indicator) for diagnostics.
+    """
+    end_nodes = ends[0]
+    row_scale, col_scale = pat[5], pat[6]
+    nn = node_delta.size
+    n = x_cur.size
+    l_end, l_in, old = frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho)
+    x0 = 3.0 * (x_cur - x_prev) + x_prev2
+    for i in range(nn):
+        x0[3 * i] = max(x0[3 * i], 0.5 * x_cur[3 * i])
+    tol, max_newton, reuse, max_age = opts[0], int(opts[1]), opts[2] != 0.0, opts[3]
+    r = np.empty(n)
+    dpdA = np.empty(nn)
+    work = np.empty(n)
+    gal = np.empty((5,) + fe[1].shape[:1] + (9,))
+    for attempt in range(2):
+        use_old = reuse and attempt == 0
+        if not use_old and attempt == 1 and not reuse:
+            break
+        if nstate[1] >= max_age:
+            nstate[0] = 0.0
+        have = use_old and nstate[0] != 0.0
+        rho_c = nstate[2] if use_old else np.nan
+        x = x0.copy()
+        dx_norm = np.inf
+        status = NOT_CONVERGED
+        for it in range(max_newton + 1):
+            ok = residual(x, x_cur, x_prev, old, inflow, l_end, l_in, dt, scheme, taus, wts,
+                          fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, work)
+            for i in range(n):
+                rs_out[i] = r[i] * row_scale[i]
+            r_norm = _max_abs(rs_out)
+            if not (ok and np.isfinite(r_norm)):
+                return NOT_FINITE, it, r_norm
+            if r_norm < tol and dx_norm < np.sqrt(tol):
+                nstate[2] = rho_c
+                nstate[1] += 1.0
+                x_out[:] = x
+                return OK, it, r_norm
+            if it == max_newton:
+                break
+            fresh = (not have) or _worth_refactoring(rho_c, r_norm, tol, n)
+            if fresh:
+                data = matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts,
+                                   fe, bc, rho, pat, nbnd, gal, work)
+                lu[13][:] = data
+                if not lu_numeric(data, lu):
+                    nstate[0] = 0.0
+                    return PIVOT_LOST, it, r_norm
+                nstate[0] = 1.0
+                nstate[1] = 0.0
+                nstate[3] += 1.0
+                have = True
+                rho_c = np.nan
+            dxs = lu_solve(lu, -rs_out)
+            new_dx = _max_abs(dxs)
+            if not fresh and np.isfinite(dx_norm):
+                rho_c = new_dx / max(dx_norm, 1e-300)
+            dx_norm = new_dx
+            bad = False
+            for i in range(n):
+                x[i] += dxs[i] * col_scale[i]
+            for i in range(nn):
+                if x[3 * i] <= 0.0:
+                    bad = True
+            if bad:
+                if use_old:
+                    status = NOT_CONVERGED
+                    break
+                for i in range(n):
+                    rs_out[i] = 1.0 if (i < 3 * nn and x[i] <= 0.0) else 0.0
+                return AREA_NONPOSITIVE, it, r_norm
+        if status == NOT_CONVERGED and not use_old:
+            break
+    return NOT_CONVERGED, max_newton, _max_abs(rs_out)

@@ -1,0 +1,190 @@
+"""Python side of the compiled time step: the arrays :mod:`~hemo_ros.solver.kernels` works on.
+
+:class:`CompiledStepper` gathers, once per simulation, the element, boundary, wall and pattern
+arrays of a :class:`~hemo_ros.solver.simulation.Simulation` into the tuples the kernels take,
+and owns the sparse LU: its row and column orders come from one SuperLU factorisation
+(COLAMD columns, threshold row pivoting), the symbolic pattern is computed once, and every
+later tangent is refactorised numerically in that order inside the compiled step. If a pivot
+degenerates the order is recomputed from the current tangent.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.sparse import csc_matrix
+from scipy.sparse.linalg import splu
+
+from hemo_ros.solver import kernels
+from hemo_ros.solver.models.blood import BloodModel, blood_from_case
+from hemo_ros.solver.timestepping import TimeScheme
+
+if TYPE_CHECKING:
+    from hemo_ros.solver.simulation import Simulation
+
+# SuperLU threshold pivoting for the row order: keep the diagonal unless it is below 0.1 x the
+# column's largest entry. On the scaled system this cuts ADAN56's LU fill from 85k to 55k
+# (the default 1.0 pivots for size alone); solve residuals stay ~1e-16.
+PIVOT_THRESHOLD = 0.1
+
+
+def scheme_arrays(scheme: TimeScheme) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(a0, a1, a2, theta, old weight), Gauss times tau_g and weights w_g of ``scheme``."""
+    coef = np.array([scheme.a0, scheme.a1, scheme.a2, scheme.theta, scheme.old_weight])
+    taus = np.array([t for t, _ in scheme.gauss])
+    wts = np.array([w for _, w in scheme.gauss])
+    return coef, taus, wts
+
+
+TABLE_NODES_PER_DECADE = 64   # Hermite error ~ (ln 10 / 64)^4 / 384 ~ 4e-9 of mu
+TABLE_RANGE = (1.0e-8, 1.0e6)  # shear rates tabulated [1/s]; physiological ones are 1e-2..1e4
+
+
+def viscosity_table(model: BloodModel) -> np.ndarray:
+    """Rows (ln gd, mu, d mu / d ln gd) of ``model`` on a log grid, for ``kernels``.
+
+    The grid starts at the law's ``shear_rate_min`` where it has one (the power law is held
+    constant below it, so the table is exact there too).
+    """
+    lo = getattr(model, 'shear_rate_min', TABLE_RANGE[0])
+    decades = np.log10(TABLE_RANGE[1] / lo)
+    lg = np.linspace(np.log(lo), np.log(TABLE_RANGE[1]),
+                     int(np.ceil(decades * TABLE_NODES_PER_DECADE)) + 1)
+    gd = np.exp(lg)
+    mu, dmu = model.viscosity_and_derivative(gd)
+    dmu[0] = model.viscosity_and_derivative(gd[:1] * (1.0 + 1e-9))[1][0]   # right-sided
+    return np.stack([lg, mu, gd * dmu])
+
+
+class CompiledStepper:
+    """Kernel arguments of one simulation and the reusable LU of its tangent."""
+
+    def __init__(self, sim: 'Simulation') -> None:
+        op, bnd, walls = sim.op, sim.bnd, sim.walls
+        self.sim = sim
+        self.rho = float(sim.case.blood.density)
+        self.fe = (op.enodes.astype(np.int64), op.W, op.dz[:, 0].copy(), op.N.copy(),
+                   op.dN.copy(), op.delta[:, 0].copy(), op.k0[:, 0].copy(),
+                   op.k1[:, 0].copy(), op.mass_local) + self._rheology(sim)
+        wk, res = bnd.wk, bnd.res
+        self.bc = (bnd.inlet_nodes.astype(np.int64), bnd.inlet_velocity.astype(np.bool_),
+                   wk.nodes, wk.R1, wk.C, wk.R2, wk.p_ven, wk.pc_dofs.astype(np.int64),
+                   res.nodes, res.R1, res.p_ven, bnd.nonrefl.nodes, bnd.flow.nodes,
+                   bnd.flow_value, bnd.j_first, bnd.j_nodes, bnd.j_signs, bnd.j_index,
+                   bnd.j_rest, bnd.j_rest_first, bool(bnd.junction_total))
+        self.bc = tuple(np.ascontiguousarray(a, dtype=np.int64) if isinstance(a, np.ndarray)
+                        and a.dtype.kind == 'i' else a for a in self.bc)
+        self.wall = walls.kernel_arrays()
+        self.ends = (bnd.end_nodes.astype(np.int64), bnd.end_side.astype(float),
+                     bnd.nonrefl.nodes.astype(np.int64))
+        self.node_delta = np.ascontiguousarray(sim.node_delta, dtype=float)
+        self.nbnd = int(bnd.rows.size)
+        self.nstate = np.zeros(4)        # LU valid, LU age, contraction, factorisations
+        self.lu: tuple | None = None
+        self._schemes: dict[TimeScheme, tuple] = {}
+        self.pat: tuple | None = None
+        self._opts: tuple = (None, None)
+
+    @staticmethod
+    def _rheology(sim: 'Simulation') -> tuple[np.ndarray, ...]:
+        """Viscosity table, profile order and wall-layer thickness per element, density.
+
+        Empty table for Newtonian blood (the friction is then k0 + k1 sqrt(A)).
+        """
+        case, ne = sim.case, sim.mesh.element_vessel.size
+        rho = np.array([float(case.blood.density)])
+        if case.blood.model == 'newtonian':
+            return np.zeros((3, 0)), np.zeros(ne), np.zeros(ne), rho
+        profiles = [case.vessels[i].profile for i in sim.mesh.element_vessel]
+        gamma = np.array([p.gamma if p.kind == 'polynomial' else 2.0 for p in profiles])
+        nu = case.blood.viscosity / case.blood.density
+        d = np.sqrt(nu * sim.clocks[0].period / (2.0 * np.pi))   # as shear_thinning_friction
+        layer = np.array([d if p.kind == 'flat' else 0.0 for p in profiles])
+        return viscosity_table(blood_from_case(case.blood)), gamma, layer, rho
+
+    def rescale(self) -> None:
+        """Drop the pattern scaling and the factorised tangent (after a change of dt)."""
+        self.pat = None
+        self.nstate[0] = 0.0
+
+    def _pattern(self) -> tuple:
+        sim = self.sim
+        if self.pat is None:
+            self.pat = (sim._mass_end.astype(np.int64), sim._mass_end_idx.astype(np.int64),
+                        sim._coo_to_csc.astype(np.int64), sim._entry_scale, int(sim._nnz),
+                        sim.row_scale, sim.col_scale)
+        return self.pat
+
+    def step(self, x: np.ndarray, x_prev: np.ndarray, x_prev2: np.ndarray,
+             inflow: np.ndarray, scheme: TimeScheme, p0: np.ndarray, k: np.ndarray,
+             x_out: np.ndarray, rs_out: np.ndarray) -> tuple[int, int, float]:
+        """One compiled Newton step; returns (status, iterations, scaled residual norm)."""
+        coef, taus, wts = self._schemes.get(scheme) or self._schemes.setdefault(
+            scheme, scheme_arrays(scheme))
+        sim = self.sim
+        key = (sim.tol, sim.max_newton, sim.reuse_jacobian, sim.max_tangent_age)
+        if self._opts[0] != key:
+            self._opts = (key, np.array(key, dtype=float))
+        opts = self._opts[1]
+        for _ in range(3):
+            if self.lu is None:
+                self.lu = self._factor_order(x)
+            out = kernels.newton_step(x, x_prev, x_prev2, inflow, sim.dt, coef, taus, wts,
+                                      self.fe, self.bc, self.wall, p0, k, self.ends,
+                                      self.node_delta, self.rho, self._pattern(), self.nbnd,
+                                      self.lu, opts, self.nstate, x_out, rs_out)
+            if out[0] != kernels.PIVOT_LOST:
+                sim.factorisations = int(self.nstate[3])
+                return out
+            self.lu = self._factor_order(x, self.lu[13])
+        return out
+
+    def evaluate(self, x: np.ndarray, inflow: np.ndarray, scheme: TimeScheme,
+                 p0: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Residual, nodal dp/dA and scaled tangent (CSC data) at trial state ``x``.
+
+        The compiled counterparts of ``Simulation._residual`` and ``_matrix`` for the step
+        from the simulation's current state, for tests against that reference.
+        """
+        sim = self.sim
+        coef, taus, wts = scheme_arrays(scheme)
+        l_end, l_in, old = kernels.frozen_terms(sim.x, sim._x_prev, sim.dt, coef, self.fe,
+                                                self.wall, self.ends, self.node_delta,
+                                                self.rho)
+        r, dpdA, work = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes), np.empty(sim.ndofs)
+        kernels.residual(x, sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef, taus,
+                         wts, self.fe, self.bc, self.wall, p0, k, self.ends[0], self.rho, r,
+                         dpdA, work)
+        gal = np.empty((5, self.fe[1].shape[0], 9))
+        data = kernels.matrix_data(x, sim.x, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
+                                   wts, self.fe, self.bc, self.rho, self._pattern(), self.nbnd,
+                                   gal, work)
+        return r, dpdA, data
+
+    def _factor_order(self, x: np.ndarray, data: np.ndarray | None = None) -> tuple:
+        """Row/column order from SuperLU on a tangent, and the symbolic L, U patterns."""
+        sim = self.sim
+        if data is None:
+            ctx = sim._context(sim.t + sim.dt)
+            r, dpdA = sim._residual(x, ctx)
+            data = sim._matrix(x, dpdA, ctx).data
+        n = sim.ndofs
+        A = csc_matrix((data, sim._indices, sim._indptr), shape=(n, n))
+        lu = splu(A, diag_pivot_thresh=PIVOT_THRESHOLD)
+        perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
+        # B = Pr A Pc (scipy's convention): B[perm_r[i], perm_c[j]] = A[i, j]
+        cols = np.repeat(np.arange(n), np.diff(sim._indptr))
+        brow, bcol = perm_r[sim._indices], perm_c[cols]
+        order = np.lexsort((brow, bcol))
+        to_B = np.empty(order.size, np.int64)
+        to_B[order] = np.arange(order.size)
+        B_indptr = np.searchsorted(bcol[order], np.arange(n + 1)).astype(np.int64)
+        B_rows = brow[order].astype(np.int64)
+        capacity = 8 * (lu.L.nnz + lu.U.nnz) + n
+        L_ip, L_rows, U_ip, U_rows = kernels.lu_symbolic(B_indptr, B_rows, n, capacity)
+        if L_rows.size == 0 and U_rows.size == 0 and n > 1:
+            raise RuntimeError('symbolic LU failed: structurally zero pivot')
+        self.nstate[0] = 0.0
+        return (to_B, B_indptr, B_rows, L_ip, L_rows, np.zeros(L_rows.size), U_ip, U_rows,
+                np.zeros(U_rows.size), np.zeros(n), perm_r, perm_c, np.zeros(n),
+                np.zeros(data.size))

@@ -1,0 +1,100 @@
+"""The compiled step (kernels.py) against the readable numpy reference (assembly, conditions).
+
+Both evaluate the residual and the scaled tangent of the same step at the same trial state;
+they must agree to round-off on every shipped case and on every wall law, blood law, time
+scheme, outlet and junction condition. The compiled LU must solve like SuperLU.
+"""
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.sparse import csc_matrix
+from scipy.sparse.linalg import spsolve
+from wall_params import wall
+
+from hemo_ros.case import Outlet, Profile, load_case
+from hemo_ros.solver import kernels
+from hemo_ros.solver.models.blood import blood_from_case
+from hemo_ros.solver.simulation import Simulation
+from hemo_ros.solver.stepper import viscosity_table
+
+from cases1d import bifurcation, tube
+
+CASES = sorted((Path(__file__).resolve().parents[1] / 'config' / 'cases').glob('*.yaml'))
+# Round-off: both sum the same products in a different order, O(1e-16) per term relative to
+# the row's largest term; 1e-11 of the largest entry leaves room for sums of ~1e3 terms.
+TOL = 1e-11
+
+
+def _compare(sim: Simulation, steps: int = 40) -> None:
+    for _ in range(steps):
+        sim.step()
+    ctx = sim._context(sim.t + sim.dt)
+    x = sim.x * (1.0 + 1e-3 * np.sin(np.arange(sim.ndofs)))     # off the solution
+    r_ref, dpdA_ref = sim._residual(x, ctx)
+    J_ref = sim._matrix(x, dpdA_ref, ctx)
+    p0, k = sim.walls.step_terms(sim.dt)
+    r, dpdA, data = sim._stepper.evaluate(x, ctx['inflow'], ctx['scheme'], p0, k)
+    rs, rs_ref = r * sim.row_scale, r_ref * sim.row_scale
+    np.testing.assert_allclose(rs, rs_ref, rtol=0, atol=TOL * np.abs(rs_ref).max() + 1e-300)
+    np.testing.assert_allclose(dpdA, dpdA_ref, rtol=1e-13)
+    np.testing.assert_allclose(data, J_ref.data, rtol=0, atol=TOL * np.abs(J_ref.data).max())
+
+
+@pytest.mark.parametrize('path', CASES, ids=[p.stem for p in CASES])
+def test_every_shipped_case(path):
+    _compare(Simulation(load_case(path)), steps=20)
+
+
+@pytest.mark.parametrize('kind', ['linear_elastic', 'olufsen', 'kelvin_voigt', 'sls', 'prony',
+                                  'two_layer', 'gent'])
+def test_every_wall_law(kind):
+    spec = wall(kind) if kind != 'olufsen' else dataclasses.replace(
+        wall('linear_elastic'), kind='olufsen', k1=2e6, k2=-2253.0, k3=8.65e4)
+    _compare(Simulation(tube(elements=4, wall=spec, radius=3e-3)))
+
+
+@pytest.mark.parametrize('model', ['power_law', 'carreau', 'carreau_yasuda', 'cross',
+                                   'casson'])
+@pytest.mark.parametrize('profile', [Profile('flat'), Profile('polynomial', 9.0)])
+def test_every_blood_law(model, profile):
+    case = tube(elements=4, profile=profile)
+    _compare(Simulation(dataclasses.replace(
+        case, blood=dataclasses.replace(case.blood, model=model))))
+
+
+@pytest.mark.parametrize('outlet', ['windkessel3', 'resistance', 'non_reflecting', 'flow'])
+@pytest.mark.parametrize('scheme', ['theta', 'bdf2', 'galerkin'])
+def test_outlets_and_time_schemes(outlet, scheme):
+    out = Outlet('v', outlet, R1=2.4875e8, C=1.7529e-10, R2=1.8697e9)
+    sim = Simulation(tube(elements=3, profile=Profile('flat'), outlet=out, time_scheme=scheme))
+    if outlet == 'flow':
+        sim.set_outlet_flow('v', 5e-6)
+    _compare(sim)
+
+
+@pytest.mark.parametrize('junction', ['static', 'total'])
+def test_junctions(junction):
+    _compare(Simulation(bifurcation(elements=3, junction_pressure=junction)))
+
+
+@pytest.mark.parametrize('model', ['power_law', 'carreau', 'casson'])
+def test_viscosity_table_matches_the_law(model):
+    """Hermite table: mu to 1e-7 relative between its nodes, where the kernels read it."""
+    law = blood_from_case(dataclasses.replace(tube().blood, model=model))
+    tab = viscosity_table(law)
+    gd = np.geomspace(1e-3, 5e4, 2001) * 1.0007      # off the nodes
+    got = np.array([kernels.viscosity_table(g, tab)[0] for g in gd])
+    np.testing.assert_allclose(got, law.viscosity(gd), rtol=1e-7)
+
+
+def test_compiled_lu_solves_like_superlu():
+    sim = Simulation(load_case(CASES[0]))
+    for _ in range(30):
+        sim.step()
+    lu = sim._stepper.lu
+    A = csc_matrix((lu[13], sim._indices, sim._indptr), shape=(sim.ndofs,) * 2)
+    assert kernels.lu_numeric(lu[13], lu)
+    b = np.cos(np.arange(sim.ndofs))
+    np.testing.assert_allclose(kernels.lu_solve(lu, b), spsolve(A, b), rtol=1e-9, atol=1e-12)
