@@ -3,6 +3,18 @@ import os
 
 import pytest
 
+from hemo_ros.solver.stepper import warm_up
+
+
+@pytest.fixture(scope='session', autouse=True)
+def compiled_step():
+    """Compile the solver's kernels (or load them from numba's cache) before any test.
+
+    Tests that start nodes or command-line tools in subprocesses then find the cache
+    written and wait for messages without a first-run compile inside their timeouts.
+    """
+    return warm_up()
+
 
 # ---- ROS ------------------------------------------------------------------------------
 @pytest.fixture(scope='session')

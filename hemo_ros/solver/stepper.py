@@ -188,3 +188,28 @@ class CompiledStepper:
         return (to_B, B_indptr, B_rows, L_ip, L_rows, np.zeros(L_rows.size), U_ip, U_rows,
                 np.zeros(U_rows.size), np.zeros(n), perm_r, perm_c, np.zeros(n),
                 np.zeros(data.size))
+
+
+def warm_up() -> float:
+    """Compile (first run) or load from numba's cache every kernel of the step; seconds taken.
+
+    Steps two vessels in series (a junction, a Windkessel outlet) so that later simulations
+    start without a pause. ``make venv`` runs it once after installing.
+    """
+    import time
+
+    from hemo_ros.case import Blood, Case, Inlet, Outlet, Profile, Vessel, Wall
+    from hemo_ros.solver.simulation import Simulation
+    t0 = time.perf_counter()
+    wall = Wall(E=4e5, thickness=1e-3)
+    vessels = (Vessel('a', 0.1, 5e-3, 5e-3, 2, '1', '2', wall, Profile('flat')),
+               Vessel('b', 0.1, 4e-3, 4e-3, 2, '2', '3', wall, Profile('flat')))
+    case = Case('warm_up', Blood(1060.0, 3.5e-3), vessels,
+                (Inlet('a', (0.0, 0.3, 0.6, 0.9), (1e-5, 5e-5, 1e-5, 0.0), 1.0),),
+                (Outlet('b', R1=1e8, C=1e-9, R2=1e9),))
+    Simulation(case).step()
+    return time.perf_counter() - t0
+
+
+if __name__ == '__main__':
+    print(f'hemo_ros: compiled step ready in {warm_up():.1f} s')
