@@ -6,23 +6,18 @@ network, ADAN56) and each time step in ``--dt`` (default 1, 2, 5 ms):
 1. run from rest to the periodic state (``run_periodic`` with the case's tolerance, 1e-3)
    and time it (time-to-periodic, cycles, mean Newton iterations, sim.factorisations);
 2. time one more, periodic beat: the real-time factor (simulated s / wall s) of live use;
-3. profile one more beat with cProfile and split its time into residual assembly
-   (``Simulation._residual``), Jacobian assembly (``_matrix``), sparse factorisation
-   (``splu``), triangular solves (``SuperLU.solve``) and the rest (Python overhead of the
-   Newton loop, the context, the commit and probe output);
-4. accuracy: the bifurcation against the 3D reference (B3D_*, Boileau 2015 supplementary
+3. accuracy: the bifurcation against the 3D reference (B3D_*, Boileau 2015 supplementary
    data, ../shared/reference) at the three sites, as relative RMS errors after the best
    time shift (``hemo_ros.validation.rms_errors``); the other networks against their own
    run at the smallest dt (self-convergence, same metric, no shift).
 
 Threads are limited to one (OMP/OpenBLAS/MKL) before numpy is imported.
 
-With ``--newton-variants`` it also times a periodic beat with a fresh tangent every step,
-every 10 steps, and a looser Newton tolerance (emulated from outside the solver).
+The step is one compiled call (hemo_ros/solver/kernels.py); whole-process figures of
+``hemo-sim run`` are in bench/bench_realtime.py.
 
 Usage: PYTHONPATH=. .venv/bin/python bench/bench_networks.py [--cases aortic_bifurcation
-       matthys37 adan56] [--dt 1e-3 2e-3 5e-3] [--bif-elements 9 4] [--top 0]
-       [--repeats 3] [--newton-variants]
+       matthys37 adan56] [--dt 1e-3 2e-3 5e-3] [--bif-elements 9 4] [--repeats 3]
 """
 import os
 
@@ -31,10 +26,8 @@ for _var in ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS',
     os.environ[_var] = '1'
 
 import argparse  # noqa: E402
-import cProfile  # noqa: E402
 import dataclasses  # noqa: E402
 from pathlib import Path  # noqa: E402
-import pstats  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
@@ -44,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hemo_ros.case import Case, load_case  # noqa: E402
-from hemo_ros.solver.runner import _beat, run_periodic  # noqa: E402
+from hemo_ros.solver.runner import beat_record, run_periodic  # noqa: E402
 from hemo_ros.solver.simulation import Simulation  # noqa: E402
 from hemo_ros.validation import rms_errors  # noqa: E402
 
@@ -52,11 +45,6 @@ CASES = ROOT / 'config' / 'cases'
 IBIF = ROOT.parent / 'shared' / 'reference' / 'boileau2015_ibif'
 B3D = {'aorta_mid': 'B3D_AortaMid.txt', 'junction': 'B3D_Junction.txt',
        'iliac_mid': 'B3D_IliacMid.txt'}
-# profile buckets: (label, file suffix, function name) of the cumulative-time entries
-BUCKETS = (('residual assembly', 'simulation.py', '_residual'),
-           ('Jacobian assembly', 'simulation.py', '_matrix'),
-           ('factorisation (splu)', 'linsolve.py', 'splu'),
-           ('solve (SuperLU.solve)', '~', "<method 'solve' of 'SuperLU' objects>"))
 
 
 SCHEME = 'bdf2'
@@ -80,129 +68,26 @@ def with_settings(case: Case, dt: float, elements: int | None = None) -> Case:
                                                           time_scheme=SCHEME))
 
 
-def bucket_times(stats: pstats.Stats) -> dict[str, float]:
-    """Cumulative seconds of each BUCKETS entry and of the whole profiled call."""
-    out = {label: 0.0 for label, _, _ in BUCKETS}
-    total = 0.0
-    for (path, _, func), (_, _, _, cum, _) in stats.stats.items():
-        for label, suffix, name in BUCKETS:
-            if func == name and path.endswith(suffix):
-                out[label] += cum
-        if func == 'step' and path.endswith('simulation.py'):
-            total += cum
-    out['total (Simulation.step)'] = total
-    return out
-
-
-def profile_beat(sim: Simulation, top: int) -> tuple[dict[str, float], int, int]:
-    """Profile one beat with cProfile: bucket times, steps, factorisations in the beat."""
-    f0 = sim.factorisations
-    prof = cProfile.Profile()
-    prof.enable()
-    _, its = _beat(sim, sim.probe_names)
-    prof.disable()
-    stats = pstats.Stats(prof)
-    if top:
-        stats.sort_stats('tottime').print_stats(top)
-    return bucket_times(stats), len(its), sim.factorisations - f0
-
-
-def call_costs(sim: Simulation, repeat: int = 200) -> dict[str, float]:
-    """Microseconds per call of the pieces of a Newton iteration at the current state.
-
-    Uses the Simulation's private pieces (bench only): residual, Jacobian assembly, splu,
-    one LU solve, and one full Newton step's fixed cost (context).
-    """
-    from scipy.sparse.linalg import splu
-    ctx = sim._context(sim.t + sim.dt)
-    x = sim.x.copy()
-    r, dpdA = sim._residual(x, ctx)
-    J = sim._matrix(x, dpdA, ctx)
-    lu = splu(J)
-    rs = r * sim.row_scale
-    pieces = {'residual': lambda: sim._residual(x, ctx),
-              'jacobian': lambda: sim._matrix(x, dpdA, ctx),
-              'splu': lambda: splu(J),
-              'solve': lambda: lu.solve(-rs),
-              'context': lambda: sim._context(sim.t + sim.dt)}
-    out = {}
-    for name, fn in pieces.items():
-        best = np.inf
-        for _ in range(5):                     # min over 5 rounds: least disturbed
-            t0 = time.perf_counter()
-            for _ in range(repeat // 5):
-                fn()
-            best = min(best, (time.perf_counter() - t0) / (repeat // 5))
-        out[name] = 1e6 * best
-    out['nnz(J)'], out['nnz(L+U)'] = J.nnz, lu.L.nnz + lu.U.nnz
-    return out
-
-
 def time_beat(sim: Simulation, repeats: int):
     """Step one periodic beat ``repeats`` times from the same saved state.
 
     The fastest wall time is the least disturbed by other load on the shared machine.
     """
     state = sim.save_state()
-    lu = sim._lu
     best = np.inf
     for _ in range(repeats):
         sim.restore_state(state)
-        sim._lu = lu                             # same tangent as the first repeat
         f0 = sim.factorisations
         t0 = time.perf_counter()
-        rec, its = _beat(sim, sim.probe_names)
+        rec, its = beat_record(sim, sim.probe_names)
         wall = time.perf_counter() - t0
         if wall < best:
             best, nfact = wall, sim.factorisations - f0
     return rec, best, its, nfact
 
 
-VARIANTS = (('as configured (case newton_tol, reuse)', None, 0),
-            ('fresh tangent every step', None, 1),
-            ('refresh tangent every 10 steps', None, 10),
-            ('reuse, newton_tol 1e-8', 1e-8, 0),
-            ('reuse, newton_tol 1e-4', 1e-4, 0),
-            ('refresh every 10 steps, newton_tol 1e-4', 1e-4, 10))
-
-
-def newton_variants(sim: Simulation) -> None:
-    """Cost of one periodic beat with other Newton strategies (experiment for the lead).
-
-    Emulated from outside the solver: a refresh drops the kept factorisation
-    (``sim._lu = None``) every N steps; the tolerance is ``sim.tol``. Prints the beat's wall
-    time, Newton iterations and factorisations, and the largest pressure difference to the
-    configured strategy relative to the mean pressure.
-    """
-    state, lu, tol = sim.save_state(), sim._lu, sim.tol
-    base = None
-    for label, newton_tol, refresh in VARIANTS:
-        sim.restore_state(state)
-        sim._lu, sim.tol = lu, tol if newton_tol is None else newton_tol
-        f0, its, vals, n = sim.factorisations, [], [], 0
-        t0 = time.perf_counter()
-        while True:
-            if refresh and n % refresh == 0:
-                sim._lu = None
-            vals.append([v[0] for v in sim.probe_values().values()])
-            info = sim.step()
-            its.append(info.newton_iterations)
-            n += 1
-            if info.new_beat:
-                break
-        wall = time.perf_counter() - t0
-        p = np.array(vals)
-        base = p if base is None else base
-        diff = np.max(np.abs(p - base)) / np.mean(base)
-        print(f'   Newton variant {label:42s}: RTF {sim.period / wall:6.2f}, '
-              f'{np.mean(its):.2f} it/step, {sim.factorisations - f0:4d} factorisations, '
-              f'max p change {diff:.1e}')
-    sim.restore_state(state)
-    sim._lu, sim.tol = lu, tol
-
-
-def run_case(case: Case, top: int, repeats: int) -> dict:
-    """Run to periodic, time one beat, profile one beat; return figures and the last beat."""
+def run_case(case: Case, repeats: int) -> dict:
+    """Run to periodic and time one beat; return figures and the last beat."""
     sim = Simulation(case)
     t0 = time.perf_counter()
     res = run_periodic(sim)
@@ -211,12 +96,9 @@ def run_case(case: Case, top: int, repeats: int) -> dict:
     rec, wall, its, nfact = time_beat(sim, repeats)
     beat = {'rtf': rec.period / wall, 'step_ms': 1e3 * wall / len(its),
             'newton': float(np.mean(its)), 'factorisations': nfact, 'steps': len(its)}
-    buckets, _, _ = profile_beat(sim, top)
-    costs = call_costs(sim)
-    return {'sim': sim, 'costs': costs, 'result': res, 'record': rec, 'names': sim.probe_names,
-            'ndofs': sim.ndofs,
-            't_periodic': t_periodic, 'sim_periodic': sim_periodic,
-            'fact_periodic': fact_periodic, 'beat': beat, 'profile': buckets}
+    return {'sim': sim, 'result': res, 'record': rec, 'names': sim.probe_names,
+            'ndofs': sim.ndofs, 't_periodic': t_periodic, 'sim_periodic': sim_periodic,
+            'fact_periodic': fact_periodic, 'beat': beat}
 
 
 def reference_errors(out: dict, period: float) -> dict[str, tuple[float, float]]:
@@ -244,8 +126,8 @@ def self_errors(out: dict, base: dict) -> tuple[float, float]:
 
 
 def report(label: str, case: Case, dt: float, out: dict) -> None:
-    """Print the speed figures and the profile of one run."""
-    res, b, prof = out['result'], out['beat'], out['profile']
+    """Print the speed figures of one run."""
+    res, b = out['result'], out['beat']
     state = 'periodic' if res.converged else 'NOT periodic'
     print(f'\n== {label}: dt = {1e3 * dt:g} ms, {len(case.vessels)} vessels, '
           f'{sum(v.elements for v in case.vessels)} elements, {out["ndofs"]} DOFs')
@@ -257,16 +139,6 @@ def report(label: str, case: Case, dt: float, out: dict) -> None:
     print(f'   periodic beat: REAL-TIME FACTOR {b["rtf"]:.2f}  ({b["step_ms"]:.3f} ms/step, '
           f'{b["steps"]} steps, {b["newton"]:.2f} Newton it/step, '
           f'{b["factorisations"]} factorisations)')
-    total = prof['total (Simulation.step)']
-    known = sum(v for k, v in prof.items() if not k.startswith('total'))
-    parts = [f'{k} {100 * v / total:.0f}%' for k, v in prof.items() if not k.startswith('total')]
-    print(f'   profile of one beat ({total:.2f} s under cProfile): ' + ', '.join(parts)
-          + f', rest (Python overhead: Newton loop, context, commit) '
-          f'{100 * (total - known) / total:.0f}%')
-    c = out['costs']
-    print('   cost per call [us]: ' + ', '.join(
-        f'{k} {v:.0f}' for k, v in c.items() if not k.startswith('nnz'))
-        + f'; nnz(J) {c["nnz(J)"]:.0f}, nnz(L+U) {c["nnz(L+U)"]:.0f}')
 
 
 def main() -> None:
@@ -275,9 +147,6 @@ def main() -> None:
     ap.add_argument('--dt', nargs='+', type=float, default=[1e-3, 2e-3, 5e-3])
     ap.add_argument('--bif-elements', nargs='+', type=int, default=[None],
                     help='elements per vessel for the bifurcation (default: the case file)')
-    ap.add_argument('--top', type=int, default=0, help='print the top N cProfile lines')
-    ap.add_argument('--newton-variants', action='store_true',
-                    help='also time a periodic beat with other Newton strategies')
     ap.add_argument('--repeats', type=int, default=3,
                     help='time the periodic beat this many times (fastest is reported)')
     ap.add_argument('--scheme', choices=('theta', 'bdf2'), default='bdf2',
@@ -294,10 +163,8 @@ def main() -> None:
             for dt in sorted(args.dt):
                 case = with_settings(base_case, dt, elements)
                 label = name + (f' ({elements} el/vessel)' if elements else '')
-                out = run_case(case, args.top, args.repeats)
+                out = run_case(case, args.repeats)
                 report(label, case, dt, out)
-                if args.newton_variants:
-                    newton_variants(out['sim'])
                 acc_label = ''
                 if name == 'aortic_bifurcation' and IBIF.exists():
                     errs = reference_errors(out, case.inlets[0].period)

@@ -71,7 +71,7 @@ def worst_change(new: CycleRecord, old: CycleRecord, names: tuple[str, ...]) -> 
 
 
 
-def _beat(sim: Simulation, names: tuple[str, ...],
+def beat_record(sim: Simulation, names: tuple[str, ...],
           wall: bool = False) -> tuple[CycleRecord, list[int]]:
     """Step through one whole beat; return its probe record and Newton counts."""
     start, period = sim.clocks[0].beat_start, sim.period
@@ -129,7 +129,7 @@ def run_periodic(sim: Simulation, cycles: Optional[int] = None, tol: Optional[fl
     names = sim.probe_names
     prev, errors, its = None, [], []
     for k in range(1, cycles + 1):
-        rec, beat_its = _beat(sim, names, wall_stress)
+        rec, beat_its = beat_record(sim, names, wall_stress)
         its += beat_its
         err = cycle_change(rec, prev) if prev is not None else (np.inf, np.inf)
         errors.append(err)
