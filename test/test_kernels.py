@@ -98,3 +98,18 @@ def test_compiled_lu_solves_like_superlu():
     assert kernels.lu_numeric(lu[13], lu)
     b = np.cos(np.arange(sim.ndofs))
     np.testing.assert_allclose(kernels.lu_solve(lu, b), spsolve(A, b), rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize('scheme', ['theta', 'bdf2', 'galerkin'])
+def test_old_terms_kept_from_the_last_residual_equal_fresh_ones(scheme):
+    """The integrands kept from the previous step's converged residual are the fresh ones."""
+    sim = Simulation(bifurcation(elements=3, time_scheme=scheme))
+    for _ in range(30):
+        sim.step()
+    st = sim._stepper
+    coef, taus, wts = st._scheme[1]
+    args = (sim.x, sim._x_prev, sim.dt, coef, st.fe, st.rho)
+    kept = kernels.old_terms(*args, st.spatial, st.nstate[4] != 0.0)
+    fresh = kernels.old_terms(*args, np.zeros_like(st.spatial), False)
+    assert (st.nstate[4] != 0.0) == (scheme != 'galerkin')   # galerkin: no tau = 1 point
+    np.testing.assert_allclose(kept, fresh, rtol=1e-13, atol=1e-13 * np.abs(fresh).max())

@@ -349,8 +349,10 @@ def test_wall_stress_topics_follow_the_laplace_law(listener, case_path, tmp_path
     """`publish_wall_stress:=true` adds segments/<name>/hoop_stress = p R / h (thin wall)."""
     for topic in ('segments/parent/hoop_stress', 'segments/parent/pressure'):
         listener.subscribe(topic, Float64MultiArray, qos.sensor_qos(200))
+    # start_delay_s: the subscriptions are matched before the node (faster than this 0.2 s
+    # run's discovery) publishes its first frame, as in the other non-realtime tests
     params = {'case': str(case_path), 'dt': DT, 'realtime': False, 'max_sim_time': 0.2,
-              'publish_wall_stress': True}
+              'publish_wall_stress': True, 'start_delay_s': 2.0}
     with NodeProcess(params, tmp_path / 'node.log') as node:
         listener.wait_for(lambda: len(listener.messages('segments/parent/hoop_stress')) > 5,
                           30, 'hoop stress messages')

@@ -172,14 +172,22 @@ def _add_integrands(F, fe, rho, weight, out):
 
 
 @njit(cache=True)
-def old_terms(x_old, x_older, dt, scheme, fe, rho):
-    """Known part of the time-discrete integrands, shape (nelems, 2, nqp)."""
+def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial):
+    """Known part of the time-discrete integrands, shape (nelems, 2, nqp).
+
+    ``spatial`` holds the spatial integrands at ``x_old`` when ``have_spatial`` (kept from
+    the last residual of the previous step, which was evaluated at its converged state).
+    """
     a1, a2, w_old = scheme[1], scheme[2], scheme[4]
     ne, nqp = fe[1].shape
     F = np.empty((5, ne, nqp))
     point_fields(x_old, fe, F)
     old = np.zeros((ne, 2, nqp))
-    _add_integrands(F, fe, rho, w_old, old)
+    if w_old != 0.0:
+        if have_spatial:
+            old += w_old * spatial
+        else:
+            _add_integrands(F, fe, rho, w_old, old)
     old[:, 0, :] += (a1 / dt) * F[0]
     old[:, 1, :] += (a1 / dt) * F[2]
     if a2 != 0.0:
@@ -200,11 +208,12 @@ def _trial(x, x_old, tau, out):
 
 
 @njit(cache=True)
-def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, work):
+def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial):
     """Galerkin mass and momentum residuals (nnodes,) each of the time-discrete system.
 
     One pass over the elements: the trial states x_old + tau (x - x_old) at the element's
-    nodes, the integrands at its quadrature points, the scatter into the nodal rows.
+    nodes, the integrands at its quadrature points, the scatter into the nodal rows. The
+    spatial integrands at ``x`` itself (tau = 1) are written to ``spatial``.
     """
     enodes, W, dz, N, dN, delta = fe[0], fe[1], fe[2], fe[3], fe[4], fe[5]
     ne, nqp = W.shape
@@ -242,6 +251,9 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, work):
                 fM = d * q * iA * (2.0 * dq - q * dA * iA) + A * dp / rho + K * q * iA
                 fa[g] += wts[t] * dq
                 fq[g] += wts[t] * fM
+                if tau == 1.0:
+                    spatial[e, 0, g] = dq
+                    spatial[e, 1, g] = fM
         for i in range(3):
             n = enodes[e, i]
             sa = sq = 0.0
@@ -405,13 +417,13 @@ def boundary_values(x, inflow, l_in, dt, scheme, bc, rho, out):
 # ------------------------------------------------------------------ global system
 @njit(cache=True)
 def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc,
-             wall, p0, k, end_nodes, rho, r, dpdA, work):
+             wall, p0, k, end_nodes, rho, r, dpdA, spatial):
     """Full residual at trial state ``x`` into ``r``; nodal dp/dA into ``dpdA``.
 
     Returns False where a tube law is evaluated outside its domain.
     """
     nn = dpdA.size
-    rm, rM = galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nn, work)
+    rm, rM = galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nn, spatial)
     A = x[0:3 * nn:3].copy()
     p = np.empty(nn)
     ok = wall_pressure(A, wall[0], wall[1], p0, k, wall[3], p, dpdA)
@@ -580,7 +592,8 @@ def _worth_refactoring(rho_c, r_norm, tol, ndofs):
 
 
 @njit(cache=True)
-def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho):
+def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho, spatial,
+                 have_spatial):
     """What is frozen over a step: l_A at the ends and non-reflecting outlets, old terms.
 
     The characteristics are taken at the mid-step state extrapolated from the last two.
@@ -593,24 +606,26 @@ def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho):
     slope = elastic_slope(x_mid[0:3 * nn:3].copy(), wall)
     l_end = characteristic(x_mid, node_delta, slope, end_nodes, end_side, rho)
     l_in = characteristic(x_mid, node_delta, slope, nr_nodes, -np.ones(nr_nodes.size), rho)
-    return l_end, l_in, old_terms(x_cur, x_prev, dt, scheme, fe, rho)
+    return l_end, l_in, old_terms(x_cur, x_prev, dt, scheme, fe, rho, spatial, have_spatial)
 
 
 @njit(cache=True)
 def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, wall, p0, k,
-                ends, node_delta, rho, pat, nbnd, lu, opts, nstate, x_out, rs_out):
+                ends, node_delta, rho, pat, nbnd, lu, opts, nstate, spatial, x_out, rs_out):
     """Advance one step from ``x_cur``; the new state goes to ``x_out``.
 
     ``ends`` = (end_nodes, end_side, nonrefl_nodes); ``opts`` = (tol, max_newton, reuse,
-    max_tangent_age); ``nstate`` = [LU valid, LU age, contraction rho, factorisations]
-    persists across steps. Returns (status, iterations, scaled residual norm); ``rs_out``
+    max_tangent_age); ``nstate`` = [LU valid, LU age, contraction rho, factorisations,
+    ``spatial`` holds the integrands at ``x_cur``] persists across steps. Returns (status, iterations, scaled residual norm); ``rs_out``
     holds the last scaled residual (or the non-positive-area indicator) for diagnostics.
     """
     end_nodes = ends[0]
     row_scale, col_scale = pat[5], pat[6]
     nn = node_delta.size
     n = x_cur.size
-    l_end, l_in, old = frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho)
+    l_end, l_in, old = frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho,
+                                    spatial, nstate[4] != 0.0)
+    nstate[4] = 0.0
     x0 = 3.0 * (x_cur - x_prev) + x_prev2
     for i in range(nn):
         x0[3 * i] = max(x0[3 * i], 0.5 * x_cur[3 * i])
@@ -632,7 +647,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
         status = NOT_CONVERGED
         for it in range(max_newton + 1):
             ok = residual(x, x_cur, x_prev, old, inflow, l_end, l_in, dt, scheme, taus, wts,
-                          fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, work)
+                          fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, spatial)
             for i in range(n):
                 rs_out[i] = r[i] * row_scale[i]
             r_norm = _max_abs(rs_out)
@@ -641,6 +656,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
             if r_norm < tol and dx_norm < np.sqrt(tol):
                 nstate[2] = rho_c
                 nstate[1] += 1.0
+                nstate[4] = 1.0 if taus[taus.size - 1] == 1.0 else 0.0
                 x_out[:] = x
                 return OK, it, r_norm
             if it == max_newton:

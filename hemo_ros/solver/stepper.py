@@ -79,9 +79,12 @@ class CompiledStepper:
                      bnd.nonrefl.nodes.astype(np.int64))
         self.node_delta = np.ascontiguousarray(sim.node_delta, dtype=float)
         self.nbnd = int(bnd.rows.size)
-        self.nstate = np.zeros(4)        # LU valid, LU age, contraction, factorisations
+        # LU valid, LU age, contraction, factorisations, integrands of `spatial` valid
+        self.nstate = np.zeros(5)
+        self.spatial = np.zeros((op.W.shape[0], 2, op.W.shape[1]))
+        self._spatial_for: np.ndarray | None = None   # the state `spatial` was computed at
         self.lu: tuple | None = None
-        self._schemes: dict[TimeScheme, tuple] = {}
+        self._scheme: tuple = (None, None)     # last time scheme and its arrays
         self.pat: tuple | None = None
         self._opts: tuple = (None, None)
 
@@ -119,22 +122,26 @@ class CompiledStepper:
              inflow: np.ndarray, scheme: TimeScheme, p0: np.ndarray, k: np.ndarray,
              x_out: np.ndarray, rs_out: np.ndarray) -> tuple[int, int, float]:
         """One compiled Newton step; returns (status, iterations, scaled residual norm)."""
-        coef, taus, wts = self._schemes.get(scheme) or self._schemes.setdefault(
-            scheme, scheme_arrays(scheme))
+        if scheme is not self._scheme[0]:
+            self._scheme = (scheme, scheme_arrays(scheme))
+        coef, taus, wts = self._scheme[1]
         sim = self.sim
         key = (sim.tol, sim.max_newton, sim.reuse_jacobian, sim.max_tangent_age)
         if self._opts[0] != key:
             self._opts = (key, np.array(key, dtype=float))
         opts = self._opts[1]
+        if x is not self._spatial_for:
+            self.nstate[4] = 0.0
         for _ in range(3):
             if self.lu is None:
                 self.lu = self._factor_order(x)
             out = kernels.newton_step(x, x_prev, x_prev2, inflow, sim.dt, coef, taus, wts,
                                       self.fe, self.bc, self.wall, p0, k, self.ends,
                                       self.node_delta, self.rho, self._pattern(), self.nbnd,
-                                      self.lu, opts, self.nstate, x_out, rs_out)
+                                      self.lu, opts, self.nstate, self.spatial, x_out, rs_out)
             if out[0] != kernels.PIVOT_LOST:
                 sim.factorisations = int(self.nstate[3])
+                self._spatial_for = x_out
                 return out
             self.lu = self._factor_order(x, self.lu[13])
         return out
@@ -148,13 +155,14 @@ class CompiledStepper:
         """
         sim = self.sim
         coef, taus, wts = scheme_arrays(scheme)
+        spatial = np.empty_like(self.spatial)
         l_end, l_in, old = kernels.frozen_terms(sim.x, sim._x_prev, sim.dt, coef, self.fe,
                                                 self.wall, self.ends, self.node_delta,
-                                                self.rho)
+                                                self.rho, spatial, False)
         r, dpdA, work = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes), np.empty(sim.ndofs)
         kernels.residual(x, sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef, taus,
                          wts, self.fe, self.bc, self.wall, p0, k, self.ends[0], self.rho, r,
-                         dpdA, work)
+                         dpdA, spatial)
         gal = np.empty((5, self.fe[1].shape[0], 9))
         data = kernels.matrix_data(x, sim.x, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
                                    wts, self.fe, self.bc, self.rho, self._pattern(), self.nbnd,

@@ -16,6 +16,7 @@ models (Windkessel ODEs) put on the new time level.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 
 import numpy as np
 
@@ -36,8 +37,9 @@ class TimeScheme:
         return 1.0 - sum(w for _, w in self.gauss)
 
 
+@functools.lru_cache(maxsize=16)
 def theta_method(theta: float) -> TimeScheme:
-    """One-step theta rule (0.5: Crank-Nicolson, 1: backward Euler)."""
+    """One-step theta rule (0.5: Crank-Nicolson, 1: backward Euler); one object per theta."""
     return TimeScheme(1.0, -1.0, 0.0, theta, ((1.0, theta),))
 
 

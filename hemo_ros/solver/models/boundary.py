@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import bisect
-import copy
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
@@ -104,7 +103,8 @@ class BeatClock:
 
     def snapshot(self) -> 'BeatClock':
         """Independent copy (the waveforms themselves are immutable and shared)."""
-        other = copy.copy(self)
+        other = object.__new__(BeatClock)
+        other.__dict__.update(self.__dict__)
         other.pending = dict(self.pending)
         return other
 

@@ -1,0 +1,117 @@
+"""Whole-process real-time factors of ``hemo-sim run``, and first- and warm-start times.
+
+Each row runs the command a user runs, in a fresh process, and divides the simulated time
+(beats x period) by the wall time of the whole process (start-up, imports, loading the
+compiled step, case parsing, stepping, writing the CSV):
+
+* common carotid and aortic bifurcation: openBF's decks from ../shared/reference imported
+  with ``hemo-sim import-openbf`` (dt 1 ms, Crank-Nicolson), 50 beats;
+* the shipped 37-artery (Matthys 2007) case, 10 beats; the shipped ADAN56, 5 beats.
+
+Start-up: ``hemo-sim run`` of one beat of the carotid with numba's cache empty (a fresh
+``NUMBA_CACHE_DIR``: the first start after installing compiles the step) and with it filled.
+Each figure is the median of ``--repeats`` runs; the CPU model comes from lscpu.
+
+Usage: .venv/bin/python bench/bench_realtime.py [--repeats 3] [--markdown FILE]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hemo_ros.case import load_case  # noqa: E402
+
+REFERENCE = ROOT.parent / 'shared' / 'reference'
+HEMO_SIM = Path(sys.executable).with_name('hemo-sim')
+# (label, case source, beats, floor of the issue)
+CASES = (('common carotid (openBF deck)', 'openbf:boileau2015_cca/openBF_cca.yaml', 50, 10.0),
+         ('aortic bifurcation (openBF deck)', 'openbf:boileau2015_ibif/openBF_ibif.yaml', 50,
+          10.0),
+         ('37-artery, shipped', 'config/cases/matthys37.yaml', 10, 2.0),
+         ('ADAN56, shipped', 'config/cases/adan56.yaml', 5, 1.5))
+
+
+def cpu_model() -> str:
+    """The CPU model and logical CPU count from lscpu."""
+    out = subprocess.run(['lscpu'], capture_output=True, text=True).stdout
+    model = re.search(r'Model name:\s*(.+)', out)
+    cpus = re.search(r'^CPU\(s\):\s*(\d+)', out, re.M)
+    return f'{model.group(1).strip() if model else "?"}, {cpus.group(1) if cpus else "?"} CPUs'
+
+
+def prepare(source: str, work: Path) -> Path:
+    """The case file to run: a shipped one, or an openBF deck imported into ``work``."""
+    if not source.startswith('openbf:'):
+        return ROOT / source
+    deck = REFERENCE / source.split(':', 1)[1]
+    out = work / (deck.stem + '.yaml')
+    subprocess.run([str(HEMO_SIM), 'import-openbf', str(deck), '-o', str(out)], check=True,
+                   capture_output=True)
+    return out
+
+
+def run_once(case: Path, beats: int, out: Path, env: dict | None = None) -> tuple[float, str]:
+    """Wall time of one whole ``hemo-sim run`` process and its last stderr line."""
+    t0 = time.perf_counter()
+    proc = subprocess.run([str(HEMO_SIM), 'run', str(case), '--cycles', str(beats), '--out',
+                           str(out)], capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t0
+    if proc.returncode not in (0, 3):
+        raise RuntimeError(f'hemo-sim run {case} failed ({proc.returncode}): {proc.stderr}')
+    return wall, proc.stderr.strip().splitlines()[-1] if proc.stderr else ''
+
+
+def period_of(case: Path) -> float:
+    """Cardiac period of the case's first inlet [s]."""
+    return load_case(case).inlets[0].period
+
+
+def start_times(case: Path, work: Path, repeats: int) -> tuple[float, float]:
+    """Median wall time of a 1-beat run with numba's cache empty, and with it warm."""
+    cold = []
+    for k in range(repeats):
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(work / f'numba_cold_{k}'))
+        cold.append(run_once(case, 1, work / 'cold.csv', env)[0])
+    warm = [run_once(case, 1, work / 'warm.csv')[0] for _ in range(repeats)]
+    return statistics.median(cold), statistics.median(warm)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--repeats', type=int, default=3)
+    ap.add_argument('--markdown', type=Path, help='also write the table to this file')
+    args = ap.parse_args()
+    lines = [f'Machine: {cpu_model()}; load average at start '
+             f'{os.getloadavg()[0]:.2f}; median of {args.repeats} runs.', '',
+             '| case | beats | simulated [s] | wall [s] | real-time factor | floor |',
+             '| --- | --- | --- | --- | --- | --- |']
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for label, source, beats, floor in CASES:
+            case = prepare(source, work)
+            sim_s = beats * period_of(case)
+            walls = [run_once(case, beats, work / 'out.csv')[0] for _ in range(args.repeats)]
+            wall = statistics.median(walls)
+            lines.append(f'| {label} | {beats} | {sim_s:.2f} | {wall:.2f} | '
+                         f'{sim_s / wall:.2f}x | {floor:g}x |')
+            print(lines[-1], flush=True)
+        cold, warm = start_times(prepare(CASES[0][1], work), work, args.repeats)
+    lines += ['', f'Start-up, `hemo-sim run` of one carotid beat: first start (empty numba '
+                  f'cache, compiles the step) {cold:.1f} s, warm start {warm:.1f} s.']
+    print('\n'.join(lines))
+    if args.markdown:
+        args.markdown.write_text('\n'.join(lines) + '\n')
+
+
+if __name__ == '__main__':
+    main()
