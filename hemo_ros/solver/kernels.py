@@ -616,8 +616,9 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
 
     ``ends`` = (end_nodes, end_side, nonrefl_nodes); ``opts`` = (tol, max_newton, reuse,
     max_tangent_age); ``nstate`` = [LU valid, LU age, contraction rho, factorisations,
-    ``spatial`` holds the integrands at ``x_cur``] persists across steps. Returns (status, iterations, scaled residual norm); ``rs_out``
-    holds the last scaled residual (or the non-positive-area indicator) for diagnostics.
+    ``spatial`` holds the integrands at ``x_cur``] persists across steps. Returns (status,
+    iterations, scaled residual norm); ``rs_out`` holds the last scaled residual (or the
+    non-positive-area indicator) for diagnostics.
     """
     end_nodes = ends[0]
     row_scale, col_scale = pat[5], pat[6]
