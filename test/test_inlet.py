@@ -29,3 +29,20 @@ def test_interpolates_samples_and_is_continuous_across_the_period():
     assert left == pytest.approx(right, rel=1e-3, abs=1e-12)
     exact_mean = 5e-6                      # sin^3 integrates to zero over a period
     assert_allclose(w.mean, exact_mean, rtol=1e-4)
+
+
+def test_periodic_pchip_equals_scipy_on_repeated_cycles():
+    """The waveform's own PCHIP pieces are scipy's PchipInterpolator of three cycles."""
+    from scipy.interpolate import PchipInterpolator
+    rng = np.random.default_rng(7)
+    t = np.concatenate([[0.0], np.sort(rng.uniform(0.0, 0.8, 28))])
+    v = np.abs(np.sin(6.0 * t)) + 0.1 * rng.random(t.size)
+    v[5:9] = 0.2                                     # a flat stretch: zero slopes
+    wf = PeriodicWaveform(t, v, 0.9)
+    ph, vv = np.append(t, 0.9) / 0.9, np.append(v, v[0])
+    ref = PchipInterpolator(np.concatenate([ph[:-1] - 1.0, ph[:-1], ph + 1.0]),
+                            np.concatenate([vv[:-1], vv[:-1], vv]))
+    phase = rng.random(2000)
+    got = np.array([wf.at_phase(p) for p in phase])
+    np.testing.assert_allclose(got, ref(phase), rtol=0, atol=1e-14 * np.abs(v).max())
+    assert wf.mean == pytest.approx(float(ref.integrate(0.0, 1.0)), rel=1e-14)

@@ -4,7 +4,6 @@ from __future__ import annotations
 import bisect
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 BLEND_FRACTION = 0.1   # share of a beat over which a new waveform is blended in
 
@@ -31,6 +30,28 @@ def validate_waveform(t: np.ndarray, values: np.ndarray, name: str = 'waveform',
         raise ValueError(f'{name}: |value| {np.max(np.abs(values)):.3g} exceeds the limit '
                          f'{max_abs:.3g}; check the units (SI)')
     return t, values
+
+
+def pchip_pieces(x: np.ndarray, y: np.ndarray) -> tuple[list[float], list[list[float]]]:
+    """Breakpoints and cubic coefficients (c3, c2, c1, c0 per piece) of the periodic PCHIP.
+
+    ``x`` from 0 to 1 with ``y[-1] == y[0]``; the slopes are Fritsch & Carlson's (1980)
+    weighted harmonic means of the neighbouring secants (zero at a local extremum or flat
+    stretch), the secants wrapping around the cycle, as in scipy's PchipInterpolator of the
+    data repeated over neighbouring cycles. Piece i is c3 h^3 + c2 h^2 + c1 h + c0 with
+    h = phase - x[i].
+    """
+    hk = np.diff(x)
+    mk = np.diff(y) / hk
+    hp, mp = np.roll(hk, 1), np.roll(mk, 1)          # the secants before each point
+    w1, w2 = 2.0 * hk + hp, hk + 2.0 * hp
+    flat = (np.sign(mk) != np.sign(mp)) | (mk == 0.0) | (mp == 0.0)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        d = np.where(flat, 0.0, (w1 + w2) / (w1 / mp + w2 / mk))
+    d = np.append(d, d[0])
+    t = (d[:-1] + d[1:] - 2.0 * mk) / hk
+    coef = np.stack([t / hk, (mk - d[:-1]) / hk - t, d[:-1], y[:-1]], axis=1)
+    return x.tolist(), coef.tolist()
 
 
 class PeriodicWaveform:
@@ -63,19 +84,14 @@ class PeriodicWaveform:
             values = values.copy()
             values[-1] = values[0]
         self.period = float(period)
-        phase = t / period
-        phase3 = np.concatenate([phase[:-1] - 1.0, phase[:-1], phase + 1.0])
-        values3 = np.concatenate([values[:-1], values[:-1], values])
-        with np.errstate(over='ignore', divide='ignore'):   # flat stretches: slopes 0
-            self._interp = PchipInterpolator(phase3, values3)
-        self.mean = float(self._interp.integrate(0.0, 1.0))
-        # the interpolant's pieces as plain lists: one evaluation per time step costs a
-        # bisection and a Horner sum instead of a call into scipy
-        self._breaks = self._interp.x.tolist()
-        self._coef = self._interp.c.T.tolist()
+        self._breaks, self._coef = pchip_pieces(t / period, values)
+        h = np.diff(self._breaks)
+        c = np.array(self._coef)
+        self.mean = float(np.sum(((c[:, 0] * h / 4 + c[:, 1] / 3) * h + c[:, 2] / 2) * h * h
+                                 + c[:, 3] * h))
 
     def at_phase(self, phase: float) -> float:
-        """Value at beat phase ``phase`` in [0, 1) (the PCHIP piece that holds it)."""
+        """Value at beat phase ``phase`` in [0, 1): a bisection and a Horner sum."""
         phase %= 1.0
         i = min(max(bisect.bisect_right(self._breaks, phase) - 1, 0), len(self._coef) - 1)
         c3, c2, c1, c0 = self._coef[i]
