@@ -12,8 +12,7 @@ Arguments are grouped in tuples of arrays built once by
 :class:`hemo_ros.solver.stepper.CompiledStepper`:
 
 * ``fe``: element data (enodes, W, dz, N, dN, delta, k0, k1, mass_local) and the
-  friction of shear-thinning blood (viscosity table, profile order, wall-layer thickness,
-  density);
+  friction of shear-thinning blood (viscosity table, profile order, wall-layer thickness);
 * ``bc``: boundary and junction index arrays and parameters (see ``conditions``);
 * ``wall``: nodal tube-law form, A_ref, elastic stiffness, Gent limit;
 * ``pat``: the fixed COO pattern mapped to CSC, and the scaling;
@@ -125,47 +124,45 @@ def viscosity_table(gd, tab):
 
 
 @njit(cache=True)
-def _friction(e, q, A, fe):
-    """K_R [m^2/s], dK/dq [1/m] and dK/dA [1/s] of element ``e`` at (q, A).
+def _friction(q, A, k0, k1, gamma, layer, tab):
+    """K_R [m^2/s], dK/dq [1/m] and dK/dA [1/s] at (q, A) with one element's coefficients.
 
     Newtonian blood (empty table): K_R = k0 + k1 sqrt(A). Shear-thinning blood: the viscosity
     at the assumed profile's wall shear rate (``rheology_pipe.effective_friction``), from the
     polynomial profile of order ``gamma`` or, where ``layer`` > 0, the flat profile with a
-    wall layer of that thickness [m] (``effective_friction_flat``).
+    wall layer of that thickness [m] (``effective_friction_flat``); ``k0`` then holds
+    2 pi / rho [m^3/kg]. Scalars and one array only: called at every quadrature point.
     """
-    k0, k1, tab, gamma, layer, rho = fe[6], fe[7], fe[9], fe[10], fe[11], fe[12][0]
     if tab.shape[1] == 0:
-        if k1[e] == 0.0:
-            return k0[e], 0.0, 0.0
+        if k1 == 0.0:
+            return k0, 0.0, 0.0
         sA = np.sqrt(A)
-        return k0[e] + k1[e] * sA, 0.0, 0.5 * k1[e] / sA
+        return k0 + k1 * sA, 0.0, 0.5 * k1 / sA
     sign = 1.0 if q > 0.0 else (-1.0 if q < 0.0 else 0.0)
-    if layer[e] > 0.0:
-        d = layer[e]
+    if layer > 0.0:
         R = np.sqrt(A / np.pi)
-        gd = abs(q) / (A * d)
+        gd = abs(q) / (A * layer)
         mu, dmu = viscosity_table(gd, tab)
-        c = 2.0 * np.pi / (rho * d)
-        return (c * R * mu, c * R * dmu * sign / (A * d),
+        c = k0 / layer
+        return (c * R * mu, c * R * dmu * sign / (A * layer),
                 c * (mu * R / (2.0 * A) - R * dmu * gd / A))
-    g = gamma[e]
-    gd = (g + 2.0) * abs(q) * np.sqrt(np.pi) / A ** 1.5
+    gd = (gamma + 2.0) * abs(q) * np.sqrt(np.pi) / A ** 1.5
     mu, dmu = viscosity_table(gd, tab)
-    c = 2.0 * np.pi * (g + 2.0) / rho
-    dgd_dq = (g + 2.0) * sign * np.sqrt(np.pi) / A ** 1.5
+    c = k0 * (gamma + 2.0)
+    dgd_dq = (gamma + 2.0) * sign * np.sqrt(np.pi) / A ** 1.5
     return c * mu, c * dmu * dgd_dq, c * dmu * (-1.5 * gd / A)
 
 
 @njit(cache=True)
 def _add_integrands(F, fe, rho, weight, out):
     """out[:, 0] += weight * dq/dz, out[:, 1] += weight * (momentum spatial terms)."""
-    delta = fe[5]
+    delta, k0, k1, tab, gamma, layer = fe[5], fe[6], fe[7], fe[9], fe[10], fe[11]
     ne, nqp = F.shape[1], F.shape[2]
     for e in range(ne):
         d = delta[e]
         for g in range(nqp):
             A, dA, q, dq, dp = F[0, e, g], F[1, e, g], F[2, e, g], F[3, e, g], F[4, e, g]
-            K = _friction(e, q, A, fe)[0]
+            K = _friction(q, A, k0[e], k1[e], gamma[e], layer[e], tab)[0]
             fM = d * (2.0 * q * dq / A - q * q * dA / (A * A)) + A * dp / rho + K * q / A
             out[e, 0, g] += weight * dq
             out[e, 1, g] += weight * fM
@@ -216,6 +213,7 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial
     spatial integrands at ``x`` itself (tau = 1) are written to ``spatial``.
     """
     enodes, W, dz, N, dN, delta = fe[0], fe[1], fe[2], fe[3], fe[4], fe[5]
+    k0, k1, tab, gamma, layer = fe[6], fe[7], fe[9], fe[10], fe[11]
     ne, nqp = W.shape
     c = scheme[0] / dt
     rm = np.zeros(nnodes)
@@ -246,7 +244,7 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial
                 dA = v[0] * d0 + v[3] * d1 + v[6] * d2
                 dq = v[1] * d0 + v[4] * d1 + v[7] * d2
                 dp = v[2] * d0 + v[5] * d1 + v[8] * d2
-                K = _friction(e, q, A, fe)[0]
+                K = _friction(q, A, k0[e], k1[e], gamma[e], layer[e], tab)[0]
                 iA = 1.0 / A
                 fM = d * q * iA * (2.0 * dq - q * dA * iA) + A * dp / rho + K * q * iA
                 fa[g] += wts[t] * dq
@@ -273,6 +271,7 @@ def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work):
     ``out`` has shape (5, nelems, 9), local entry i * 3 + j (test i, trial j).
     """
     W, dz, N, dN, delta, mass_local = fe[1], fe[2], fe[3], fe[4], fe[5], fe[8]
+    k0, k1, tab, gamma, layer = fe[6], fe[7], fe[9], fe[10], fe[11]
     ne, nqp = W.shape
     c = scheme[0] / dt
     F = np.empty((5, ne, nqp))
@@ -287,7 +286,7 @@ def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work):
             d = delta[e]
             for g in range(nqp):
                 A, dA, q, dq, dp = F[0, e, g], F[1, e, g], F[2, e, g], F[3, e, g], F[4, e, g]
-                K, dK_dq, dK_dA = _friction(e, q, A, fe)
+                K, dK_dq, dK_dA = _friction(q, A, k0[e], k1[e], gamma[e], layer[e], tab)
                 f_A = (d * (-2.0 * q * dq / A ** 2 + 2.0 * q * q * dA / A ** 3) + dp / rho
                        + q * (dK_dA / A - K / A ** 2))
                 f_dA = -d * q * q / A ** 2

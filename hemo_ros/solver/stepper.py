@@ -62,10 +62,12 @@ class CompiledStepper:
     def __init__(self, sim: 'Simulation') -> None:
         op, bnd, walls = sim.op, sim.bnd, sim.walls
         self.sim = sim
-        self.rho = float(sim.case.blood.density)
+        self.rho = rho = float(sim.case.blood.density)
+        tab, gamma, layer = self._rheology(sim)
+        k0 = op.k0[:, 0].copy() if tab.shape[1] == 0 else np.full(gamma.size, 2 * np.pi / rho)
         self.fe = (op.enodes.astype(np.int64), op.W, op.dz[:, 0].copy(), op.N.copy(),
-                   op.dN.copy(), op.delta[:, 0].copy(), op.k0[:, 0].copy(),
-                   op.k1[:, 0].copy(), op.mass_local) + self._rheology(sim)
+                   op.dN.copy(), op.delta[:, 0].copy(), k0, op.k1[:, 0].copy(),
+                   op.mass_local, tab, gamma, layer)
         wk, res = bnd.wk, bnd.res
         self.bc = (bnd.inlet_nodes.astype(np.int64), bnd.inlet_velocity.astype(np.bool_),
                    wk.nodes, wk.R1, wk.C, wk.R2, wk.p_ven, wk.pc_dofs.astype(np.int64),
@@ -90,20 +92,19 @@ class CompiledStepper:
 
     @staticmethod
     def _rheology(sim: 'Simulation') -> tuple[np.ndarray, ...]:
-        """Viscosity table, profile order and wall-layer thickness per element, density.
+        """Viscosity table, profile order and wall-layer thickness [m] per element.
 
         Empty table for Newtonian blood (the friction is then k0 + k1 sqrt(A)).
         """
         case, ne = sim.case, sim.mesh.element_vessel.size
-        rho = np.array([float(case.blood.density)])
         if case.blood.model == 'newtonian':
-            return np.zeros((3, 0)), np.zeros(ne), np.zeros(ne), rho
+            return np.zeros((3, 0)), np.zeros(ne), np.zeros(ne)
         profiles = [case.vessels[i].profile for i in sim.mesh.element_vessel]
         gamma = np.array([p.gamma if p.kind == 'polynomial' else 2.0 for p in profiles])
         nu = case.blood.viscosity / case.blood.density
         d = np.sqrt(nu * sim.clocks[0].period / (2.0 * np.pi))   # as shear_thinning_friction
         layer = np.array([d if p.kind == 'flat' else 0.0 for p in profiles])
-        return viscosity_table(blood_from_case(case.blood)), gamma, layer, rho
+        return viscosity_table(blood_from_case(case.blood)), gamma, layer
 
     def rescale(self) -> None:
         """Drop the pattern scaling and the factorised tangent (after a change of dt)."""
