@@ -109,7 +109,7 @@ def test_old_terms_kept_from_the_last_residual_equal_fresh_ones(scheme):
     st = sim._stepper
     coef, taus, wts = st._scheme[1]
     args = (sim.x, sim._x_prev, sim.dt, coef, st.fe, st.rho)
-    kept = kernels.old_terms(*args, st.spatial, st.nstate[4] != 0.0)
-    fresh = kernels.old_terms(*args, np.zeros_like(st.spatial), False)
+    kept = kernels.old_terms(*args, st.spatial, st.nstate[4] != 0.0, *st.workspace()[:2])
+    fresh = kernels.old_terms(*args, np.zeros_like(st.spatial), False, *st.workspace()[:2])
     assert (st.nstate[4] != 0.0) == (scheme != 'galerkin')   # galerkin: no tau = 1 point
     np.testing.assert_allclose(kept, fresh, rtol=1e-13, atol=1e-13 * np.abs(fresh).max())

@@ -169,28 +169,32 @@ def _add_integrands(F, fe, rho, weight, out):
 
 
 @njit(cache=True)
-def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial):
-    """Known part of the time-discrete integrands, shape (nelems, 2, nqp).
+def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old):
+    """Known part of the time-discrete integrands into ``old`` (nelems, 2, nqp).
 
     ``spatial`` holds the spatial integrands at ``x_old`` when ``have_spatial`` (kept from
-    the last residual of the previous step, which was evaluated at its converged state).
+    the last residual of the previous step, which was evaluated at its converged state);
+    ``F`` (5, nelems, nqp) is scratch space.
     """
     a1, a2, w_old = scheme[1], scheme[2], scheme[4]
     ne, nqp = fe[1].shape
-    F = np.empty((5, ne, nqp))
-    point_fields(x_old, fe, F)
-    old = np.zeros((ne, 2, nqp))
+    old[:] = 0.0
     if w_old != 0.0:
         if have_spatial:
-            old += w_old * spatial
+            for e in range(ne):
+                for f in range(2):
+                    for g in range(nqp):
+                        old[e, f, g] = w_old * spatial[e, f, g]
         else:
+            point_fields(x_old, fe, F)
             _add_integrands(F, fe, rho, w_old, old)
-    old[:, 0, :] += (a1 / dt) * F[0]
-    old[:, 1, :] += (a1 / dt) * F[2]
-    if a2 != 0.0:
-        point_fields(x_older, fe, F)
-        old[:, 0, :] += (a2 / dt) * F[0]
-        old[:, 1, :] += (a2 / dt) * F[2]
+    for xs, a in ((x_old, a1), (x_older, a2)):
+        if a != 0.0:
+            point_fields(xs, fe, F)
+            for e in range(ne):
+                for g in range(nqp):
+                    old[e, 0, g] += (a / dt) * F[0, e, g]
+                    old[e, 1, g] += (a / dt) * F[2, e, g]
     return old
 
 
@@ -265,16 +269,16 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial
 
 
 @njit(cache=True)
-def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work):
+def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work, F):
     """Tangent of the Galerkin rows in the blocks (mass-A, mass-q, mom-A, mom-q, mom-p).
 
-    ``out`` has shape (5, nelems, 9), local entry i * 3 + j (test i, trial j).
+    ``out`` has shape (5, nelems, 9), local entry i * 3 + j (test i, trial j); ``work``
+    (ndofs,) and ``F`` (5, nelems, nqp) are scratch space.
     """
     W, dz, N, dN, delta, mass_local = fe[1], fe[2], fe[3], fe[4], fe[5], fe[8]
     k0, k1, tab, gamma, layer = fe[6], fe[7], fe[9], fe[10], fe[11]
     ne, nqp = W.shape
     c = scheme[0] / dt
-    F = np.empty((5, ne, nqp))
     out[:] = 0.0
     out[0] = c * mass_local
     out[3] = c * mass_local
@@ -439,10 +443,10 @@ def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts,
 
 @njit(cache=True)
 def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc, rho,
-                pat, nbnd, gal, work):
-    """Scaled tangent values in CSC order of the fixed pattern."""
+                pat, nbnd, gal, work, F, data):
+    """Scaled tangent values in CSC order of the fixed pattern, written to ``data``."""
     mass_end, mass_end_idx, coo_to_csc, entry_scale, nnz = pat[0], pat[1], pat[2], pat[3], pat[4]
-    galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, gal, work)
+    galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, gal, work, F)
     flat = gal.ravel()
     for m in range(mass_end.size):
         flat[mass_end[m]] *= l_end[mass_end_idx[m]]
@@ -450,7 +454,7 @@ def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, 
     ng = flat.size
     bvals = np.empty(nbnd)
     boundary_values(x, inflow, l_in, dt, scheme, bc, rho, bvals)
-    data = np.zeros(nnz)
+    data[:nnz] = 0.0
     for m in range(ng):
         data[coo_to_csc[m]] += flat[m] * entry_scale[m]
     for n in range(nn):
@@ -511,17 +515,15 @@ def lu_numeric(data, lu):
     Returns False if a pivot falls below 1e-10 of its column's largest entry (the fixed
     row order no longer suits the matrix; the caller re-pivots).
     """
-    (to_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
+    (from_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
      perm_r, perm_c, w, _) = lu
     n = U_diag.size
-    Bv = np.empty(to_B.size)
-    for m in range(to_B.size):
-        Bv[to_B[m]] = data[m]
     for j in range(n):
         big = 0.0
         for p in range(B_indptr[j], B_indptr[j + 1]):
-            w[B_rows[p]] = Bv[p]
-            big = max(big, abs(Bv[p]))
+            v = data[from_B[p]]
+            w[B_rows[p]] = v
+            big = max(big, abs(v))
         for p in range(U_indptr[j], U_indptr[j + 1]):
             kk = U_rows[p]
             ukj = w[kk]
@@ -545,7 +547,7 @@ def lu_numeric(data, lu):
 @njit(cache=True)
 def lu_solve(lu, b):
     """Solve A x = b with the factors of ``lu_numeric``."""
-    (to_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
+    (from_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
      perm_r, perm_c, w, _) = lu
     n = b.size
     y = np.empty(n)
@@ -592,7 +594,7 @@ def _worth_refactoring(rho_c, r_norm, tol, ndofs):
 
 @njit(cache=True)
 def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho, spatial,
-                 have_spatial):
+                 have_spatial, F, old):
     """What is frozen over a step: l_A at the ends and non-reflecting outlets, old terms.
 
     The characteristics are taken at the mid-step state extrapolated from the last two.
@@ -605,17 +607,20 @@ def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho, spa
     slope = elastic_slope(x_mid[0:3 * nn:3].copy(), wall)
     l_end = characteristic(x_mid, node_delta, slope, end_nodes, end_side, rho)
     l_in = characteristic(x_mid, node_delta, slope, nr_nodes, -np.ones(nr_nodes.size), rho)
-    return l_end, l_in, old_terms(x_cur, x_prev, dt, scheme, fe, rho, spatial, have_spatial)
+    old_terms(x_cur, x_prev, dt, scheme, fe, rho, spatial, have_spatial, F, old)
+    return l_end, l_in, old
 
 
 @njit(cache=True)
 def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, wall, p0, k,
-                ends, node_delta, rho, pat, nbnd, lu, opts, nstate, spatial, x_out, rs_out):
+                ends, node_delta, rho, pat, nbnd, lu, opts, nstate, spatial, ws, x_out,
+                rs_out):
     """Advance one step from ``x_cur``; the new state goes to ``x_out``.
 
     ``ends`` = (end_nodes, end_side, nonrefl_nodes); ``opts`` = (tol, max_newton, reuse,
     max_tangent_age); ``nstate`` = [LU valid, LU age, contraction rho, factorisations,
-    ``spatial`` holds the integrands at ``x_cur``] persists across steps. Returns (status,
+    ``spatial`` holds the integrands at ``x_cur``] persists across steps; ``ws`` = (F, old,
+    gal) is scratch space of the element loops, allocated once. Returns (status,
     iterations, scaled residual norm); ``rs_out`` holds the last scaled residual (or the
     non-positive-area indicator) for diagnostics.
     """
@@ -623,8 +628,9 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
     row_scale, col_scale = pat[5], pat[6]
     nn = node_delta.size
     n = x_cur.size
+    F, old, gal = ws
     l_end, l_in, old = frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho,
-                                    spatial, nstate[4] != 0.0)
+                                    spatial, nstate[4] != 0.0, F, old)
     nstate[4] = 0.0
     x0 = 3.0 * (x_cur - x_prev) + x_prev2
     for i in range(nn):
@@ -633,7 +639,6 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
     r = np.empty(n)
     dpdA = np.empty(nn)
     work = np.empty(n)
-    gal = np.empty((5,) + fe[1].shape[:1] + (9,))
     for attempt in range(2):
         use_old = reuse and attempt == 0
         if not use_old and attempt == 1 and not reuse:
@@ -664,8 +669,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
             fresh = (not have) or _worth_refactoring(rho_c, r_norm, tol, n)
             if fresh:
                 data = matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts,
-                                   fe, bc, rho, pat, nbnd, gal, work)
-                lu[13][:] = data
+                                   fe, bc, rho, pat, nbnd, gal, work, F, lu[13])
                 if not lu_numeric(data, lu):
                     nstate[0] = 0.0
                     return PIVOT_LOST, it, r_norm

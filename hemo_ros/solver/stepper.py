@@ -84,6 +84,7 @@ class CompiledStepper:
         # LU valid, LU age, contraction, factorisations, integrands of `spatial` valid
         self.nstate = np.zeros(5)
         self.spatial = np.zeros((op.W.shape[0], 2, op.W.shape[1]))
+        self.ws = self.workspace()
         self._spatial_for: np.ndarray | None = None   # the state `spatial` was computed at
         self.lu: tuple | None = None
         self._scheme: tuple = (None, None)     # last time scheme and its arrays
@@ -105,6 +106,11 @@ class CompiledStepper:
         d = np.sqrt(nu * sim.clocks[0].period / (2.0 * np.pi))   # as shear_thinning_friction
         layer = np.array([d if p.kind == 'flat' else 0.0 for p in profiles])
         return viscosity_table(blood_from_case(case.blood)), gamma, layer
+
+    def workspace(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Scratch arrays of the element loops: fields at the points, old terms, tangent."""
+        ne, nqp = self.fe[1].shape
+        return np.empty((5, ne, nqp)), np.empty((ne, 2, nqp)), np.empty((5, ne, 9))
 
     def rescale(self) -> None:
         """Drop the pattern scaling and the factorised tangent (after a change of dt)."""
@@ -139,7 +145,8 @@ class CompiledStepper:
             out = kernels.newton_step(x, x_prev, x_prev2, inflow, sim.dt, coef, taus, wts,
                                       self.fe, self.bc, self.wall, p0, k, self.ends,
                                       self.node_delta, self.rho, self._pattern(), self.nbnd,
-                                      self.lu, opts, self.nstate, self.spatial, x_out, rs_out)
+                                      self.lu, opts, self.nstate, self.spatial, self.ws,
+                                      x_out, rs_out)
             if out[0] != kernels.PIVOT_LOST:
                 sim.factorisations = int(self.nstate[3])
                 self._spatial_for = x_out
@@ -157,17 +164,17 @@ class CompiledStepper:
         sim = self.sim
         coef, taus, wts = scheme_arrays(scheme)
         spatial = np.empty_like(self.spatial)
+        F, old, gal = self.workspace()
         l_end, l_in, old = kernels.frozen_terms(sim.x, sim._x_prev, sim.dt, coef, self.fe,
                                                 self.wall, self.ends, self.node_delta,
-                                                self.rho, spatial, False)
+                                                self.rho, spatial, False, F, old)
         r, dpdA, work = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes), np.empty(sim.ndofs)
         kernels.residual(x, sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef, taus,
                          wts, self.fe, self.bc, self.wall, p0, k, self.ends[0], self.rho, r,
                          dpdA, spatial)
-        gal = np.empty((5, self.fe[1].shape[0], 9))
         data = kernels.matrix_data(x, sim.x, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
                                    wts, self.fe, self.bc, self.rho, self._pattern(), self.nbnd,
-                                   gal, work)
+                                   gal, work, F, np.empty(self.sim._nnz))
         return r, dpdA, data
 
     def _factor_order(self, x: np.ndarray, data: np.ndarray | None = None) -> tuple:
@@ -184,9 +191,7 @@ class CompiledStepper:
         # B = Pr A Pc (scipy's convention): B[perm_r[i], perm_c[j]] = A[i, j]
         cols = np.repeat(np.arange(n), np.diff(sim._indptr))
         brow, bcol = perm_r[sim._indices], perm_c[cols]
-        order = np.lexsort((brow, bcol))
-        to_B = np.empty(order.size, np.int64)
-        to_B[order] = np.arange(order.size)
+        order = np.lexsort((brow, bcol))         # B's entry p is A's data[order[p]]
         B_indptr = np.searchsorted(bcol[order], np.arange(n + 1)).astype(np.int64)
         B_rows = brow[order].astype(np.int64)
         capacity = 8 * (lu.L.nnz + lu.U.nnz) + n
@@ -194,8 +199,8 @@ class CompiledStepper:
         if L_rows.size == 0 and U_rows.size == 0 and n > 1:
             raise RuntimeError('symbolic LU failed: structurally zero pivot')
         self.nstate[0] = 0.0
-        return (to_B, B_indptr, B_rows, L_ip, L_rows, np.zeros(L_rows.size), U_ip, U_rows,
-                np.zeros(U_rows.size), np.zeros(n), perm_r, perm_c, np.zeros(n),
+        return (order.astype(np.int64), B_indptr, B_rows, L_ip, L_rows, np.zeros(L_rows.size),
+                U_ip, U_rows, np.zeros(U_rows.size), np.zeros(n), perm_r, perm_c, np.zeros(n),
                 np.zeros(data.size))
 
 
