@@ -12,10 +12,15 @@ REFERENCE = Path(__file__).resolve().parents[1].parent / 'shared' / 'reference'
 
 
 def reference_file(relative: str) -> Path:
-    """Path of a published reference file, or skip the test if the folder is absent."""
+    """Path of a published reference file; skip the test if ../shared/reference is absent.
+
+    Only the folder's absence skips: a file missing inside a present folder (a renamed or
+    mistyped path) fails the test, so it cannot silently turn into a skip.
+    """
+    if not REFERENCE.is_dir():
+        pytest.skip(f'reference data not available ({REFERENCE} is absent)')
     path = REFERENCE / relative
-    if not path.exists():
-        pytest.skip(f'reference data {path} not available (../shared/reference is absent)')
+    assert path.is_file(), f'reference file {path} is missing from {REFERENCE}'
     return path
 
 

@@ -28,24 +28,24 @@ from hemo_ros.solver.axisym.womersley import WomersleyPressureDriven
 from hemo_ros.studies_axisym import compare_profiles_with_axisym, plot_profile_comparison
 from hemo_ros.validation import rms_errors
 
+from cases1d import reference_file
+
 ROOT = Path(__file__).resolve().parents[1]
-REF = ROOT.parent / 'shared' / 'reference' / 'boileau2015_cca'
 MU = 4.0e-3
 
 
 def _reference():
-    if not (REF / 'B3D_commoncarotid.txt').exists():
-        pytest.skip(f'Boileau 2015 reference data not found in {REF}')
-    b3d = np.loadtxt(REF / 'B3D_commoncarotid.txt')
+    b3d = np.loadtxt(reference_file('boileau2015_cca/B3D_commoncarotid.txt'))
     return b3d[:, 0], b3d[:, 1] * 1e3, b3d[:, 2] * 1e-6
 
 
 @pytest.fixture(scope='module')
 def carotid():
     ref = _reference()
-    t_in, q_in = np.loadtxt(REF / 'openBF_cca_inlet.dat').T
+    t_in, q_in = np.loadtxt(reference_file('boileau2015_cca/openBF_cca_inlet.dat')).T
     out = run_cycles(carotid_vessel(t_in, q_in, n_r=8, n_z=8, dt=2e-3), 6, LENGTH / 2)
-    fv = np.loadtxt(REF / 'FV_carotid.dat')[-int(round(PERIOD / 1e-3)):]
+    fv = np.loadtxt(reference_file('boileau2015_cca/FV_carotid.dat'))
+    fv = fv[-int(round(PERIOD / 1e-3)):]
     tf = fv[:, 0] % PERIOD
     order = np.argsort(tf)
     return out, ref, (tf[order], fv[order, 1] * 1e3, fv[order, 2] * 1e-6)
