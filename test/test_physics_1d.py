@@ -1,8 +1,9 @@
 """Analytic checks of the 1D solver: wave speed, steady Poiseuille flow, conservation."""
 import numpy as np
 from numpy.testing import assert_allclose
+import pytest
 
-from hemo_ros.case import Outlet
+from hemo_ros.case import Outlet, Wall
 from hemo_ros.solver.runner import run_periodic
 from hemo_ros.solver.simulation import Simulation
 
@@ -16,13 +17,31 @@ def _peak_time(t, y):
     return t[k] + 0.5 * (a - c) / (a - 2 * b + c) * (t[1] - t[0])
 
 
-def test_pulse_travels_at_the_linear_wave_speed():
-    """A small pulse in an almost inviscid tube with a non-reflecting outlet moves at
-    c = sqrt(A/rho dp/dA) (plus the negligible mean velocity)."""
+# Tube walls for the pulse test and their linear wave speed at the reference area, written out
+# from the papers rather than taken from the solver's law: c^2 = A/rho dp/dA at A = A_ref.
+RHO, R0, P_REF = 1060.0, 3e-3, 10.9e3
+E, H, NU = 7e5, 3e-4, 0.5                               # Boileau (2015) carotid wall
+K1, K2, K3 = 2e6, -2253.0, 8.65e4                       # Olufsen (2000) eq. (6), SI
+PULSE_WALLS = {
+    # thin-wall linear elastic law: c = sqrt(E h / (2 rho R (1 - nu^2)))        (6.64 m/s)
+    'linear_elastic': (Wall(E=E, thickness=H, poisson=NU, reference_pressure=P_REF),
+                       np.sqrt(E * H / (2 * RHO * R0 * (1 - NU ** 2)))),
+    # Olufsen: c = sqrt(2/3 (k1 exp(k2 r0) + k3) / rho)                            (7.47 m/s)
+    'olufsen': (Wall(kind='olufsen', k1=K1, k2=K2, k3=K3, poisson=NU, reference_pressure=P_REF),
+                np.sqrt(2.0 / 3.0 * (K1 * np.exp(K2 * R0) + K3) / RHO)),
+}
+
+
+@pytest.mark.parametrize('kind', sorted(PULSE_WALLS))
+def test_pulse_travels_at_the_linear_wave_speed(kind):
+    """A small pulse in an almost inviscid tube with a non-reflecting outlet moves at the
+    closed-form linear wave speed of its wall (plus the negligible mean velocity)."""
+    wall, c0 = PULSE_WALLS[kind]
     t = np.linspace(0.0, 1.0, 401)
     q = 1e-7 * np.exp(-((t - 0.05) / 0.008) ** 2)          # u << c: linear regime
-    case = tube(elements=60, length=1.0, inlet=(t, q), period=1.0, viscosity=1e-9,
-                outlet=Outlet('v', 'non_reflecting'), dt=5e-4, initial_pressure=10.9e3)
+    case = tube(elements=60, length=1.0, radius=R0, inlet=(t, q), period=1.0, viscosity=1e-9,
+                wall=wall, outlet=Outlet('v', 'non_reflecting'), dt=5e-4,
+                initial_pressure=P_REF)
     sim = Simulation(case)
     times, q1, q3 = [], [], []
     while sim.t < 0.25:
@@ -33,11 +52,11 @@ def test_pulse_travels_at_the_linear_wave_speed():
         q3.append(pv['z3'][1])
     c_measured = 0.5 / (_peak_time(np.array(times), np.array(q3))
                         - _peak_time(np.array(times), np.array(q1)))
-    law = sim.walls.groups[0][1]
-    A0 = sim.fields()[0, 0]
-    c0 = float(law.wave_speed(np.array([A0]), 1060.0)[0])
-    # CN + P2 phase error at 80 points per pulse width is far below 0.5 %.
-    assert_allclose(c_measured, c0, rtol=5e-3)
+    print(f'{kind}: pulse speed {c_measured:.4f} m/s, closed form {c0:.4f} m/s')
+    # CN + P2 phase error at 80 points per pulse width: measured -0.07 % (linear elastic)
+    # and -0.09 % (Olufsen) of the closed form. Bound 0.2 %, twice that: a 1 % change of
+    # the wall stiffness moves c by 0.5 % and fails.
+    assert_allclose(c_measured, c0, rtol=2e-3)
     # the non-reflecting outlet sends (almost) nothing back: the inlet sees no echo
     assert max(np.abs(q1[len(q1) // 2:])) < 0.02 * max(q1)
 
@@ -99,4 +118,7 @@ def test_prescribed_outlet_flow_is_imposed_and_mass_balances():
         sim.step()
     assert_allclose(sim.probe_values()['z4'][1], 4e-6, rtol=1e-9)
     gained = np.sum(sim.op.lumped * sim.fields()[:, 0]) - volume0
-    assert_allclose(gained, 200 * 1e-3 * 1e-6, rtol=0.05)     # 1 ml/s net for 0.2 s
+    # 1 ml/s net for 0.2 s. Measured -0.238 %: a start-up offset of about -5e-10 m^3 (the
+    # flow starts from rest), nearly the same for 100, 200 or 400 steps. Bound 0.3 %: a
+    # 1 % loss of the 4 ml/s outflow (0.8e-9 m^3 of the 1e-7 m^3 gained) fails.
+    assert_allclose(gained, 200 * 1e-3 * 1e-6, rtol=3e-3)
