@@ -120,5 +120,5 @@ def test_prescribed_outlet_flow_is_imposed_and_mass_balances():
     gained = np.sum(sim.op.lumped * sim.fields()[:, 0]) - volume0
     # 1 ml/s net for 0.2 s. Measured -0.238 %: a start-up offset of about -5e-10 m^3 (the
     # flow starts from rest), nearly the same for 100, 200 or 400 steps. Bound 0.3 %: a
-    # 1 % loss of the 4 ml/s outflow (0.8e-9 m^3 of the 1e-7 m^3 gained) fails.
+    # mass leak of 0.1 % of the 4 ml/s outflow (0.8e-9 m^3, 0.8 % of the gain) fails.
     assert_allclose(gained, 200 * 1e-3 * 1e-6, rtol=3e-3)
