@@ -242,14 +242,19 @@ def test_viscoelastic_walls_dissipate_and_damp(studies):
 
 def test_rheology_friction_effects(studies, carotid):
     """Newtonian mu 3.45 vs 4 mPa s scales the beat-mean drop by 0.8625 (friction-dominated,
-    convective part < 1 %: tolerance 2 %); the shear-thinning laws change the diastolic drop
-    as the quasi-steady friction estimate 8 pi L q (mu(gd_w) - mu) / A^2, gd_w = 4 |q| / (A R),
+    convective part < 1 %); the shear-thinning laws change the diastolic drop as the
+    quasi-steady friction estimate 8 pi L q (mu(gd_w) - mu) / A^2, gd_w = 4 |q| / (A R),
     predicts (the 1D model's approximation, evaluated at the midpoint; inertia and convection
-    cancel between variants with the same flow): tolerance 25 % of the estimate + 0.5 Pa.
+    cancel between variants with the same flow).
+
+    Measured: the drop ratio is 0.74 % below the viscosity ratio (the convective part);
+    the five laws' drop changes (-5.7 to +4.0 Pa) are 0.06-0.29 % below the estimate
+    (carreau 0.08, carreau_yasuda 0.29, power_law 0.11, casson 0.06, cross 0.14 %).
+    Bounds just above those: 1 % and 0.4 % (relative, no absolute slack).
     """
     _, result, _, cols = studies['rheology']
     ratio = mean_drop(cols, 'newtonian_mu_inf') / mean_drop(cols, 'newtonian')
-    assert ratio == pytest.approx(MU_INF_CHO_KENSEY / carotid.blood.viscosity, rel=0.02)
+    assert ratio == pytest.approx(MU_INF_CHO_KENSEY / carotid.blood.viscosity, rel=0.01)
     t, L, mu = cols['t'], carotid.vessels[0].length, carotid.blood.viscosity
     dia = t / PERIOD >= 0.6
     drop_n = (cols['newtonian/inlet/p'] - cols['newtonian/outlet/p'])[dia]
@@ -259,7 +264,7 @@ def test_rheology_friction_effects(studies, carotid):
         mu_w = blood_from_case(v.case.blood).viscosity(rate)
         estimate = np.mean(8.0 * np.pi * L * q * (mu_w - mu) / A ** 2)
         drop = (cols[f'{v.name}/inlet/p'] - cols[f'{v.name}/outlet/p'])[dia]
-        assert np.mean(drop - drop_n) == pytest.approx(estimate, rel=0.25, abs=0.5), v.name
+        assert np.mean(drop - drop_n) == pytest.approx(estimate, rel=4e-3), v.name
 
 
 def test_bad_input_names_the_field(carotid):
