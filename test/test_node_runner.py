@@ -7,15 +7,27 @@ from ros_helpers import FakeDivergence, FakeSimulation
 from hemo_ros.ros.runner import RunnerConfig, SolverRunner
 
 
+def _wait_finished(runner, timeout=10.0):
+    """Wait until the runner's thread ends by itself (max_sim_time); fail after ``timeout`` s.
+
+    Every test here runs at most 2.5 simulated seconds of the fake (well under 1 s of wall
+    time); a runner still going after 10 s is stuck, and the test fails instead of hanging.
+    """
+    end = time.monotonic() + timeout
+    while runner.running and time.monotonic() < end:
+        time.sleep(0.01)
+    if runner.running:
+        runner.stop()
+        raise AssertionError(f'runner still running after {timeout:g} s: {runner.stats()}')
+
+
 def _run(sim, config, publish=None, timeout=10.0):
     frames, logs = [], []
     runner = SolverRunner(sim, config, publish or frames.append,
                           lambda level, text: logs.append((level, text)),
                           divergence_error=FakeDivergence)
     runner.start()
-    end = time.monotonic() + timeout
-    while runner.running and time.monotonic() < end:
-        time.sleep(0.01)
+    _wait_finished(runner, timeout)
     runner.stop()
     return runner, frames, logs
 
@@ -64,8 +76,7 @@ def test_divergence_restores_last_good_state_and_stream_inlet():
                           frames.append, divergence_error=FakeDivergence)
     runner.submit_flow(3e-4)
     runner.start()
-    while runner.running:
-        time.sleep(0.01)
+    _wait_finished(runner)
     st = runner.stats()
     assert st.divergences == 1 and 'forced divergence' in st.last_divergence
     assert sim.restored == 1 and sim.override == 3e-4    # last good inlet kept
@@ -88,8 +99,7 @@ def test_repeated_divergence_reverts_to_case_inlet_and_unit_scales():
         return original_step()
     sim.step = step_failing_three_times
     runner.start()
-    while runner.running:
-        time.sleep(0.01)
+    _wait_finished(runner)
     st = runner.stats()
     assert st.divergences == 3
     assert sim.override is None and sim.scales['flow'] == 1.0
@@ -104,8 +114,7 @@ def test_stream_timeout_falls_back_to_waveform():
     runner.submit_flow(2e-4)
     time.sleep(0.05)
     assert runner.stats().inlet_source == 'inlet/flow stream'
-    while runner.running:
-        time.sleep(0.01)
+    _wait_finished(runner)
     assert 'timed out' in runner.stats().inlet_source and sim.override is None
 
 
@@ -116,8 +125,7 @@ def test_waveform_refused_by_the_solver_is_counted():
     runner.submit_waveform(np.array([0.0, 1.0]), np.array([-1.0, -1.0]))
     runner.submit_waveform(np.array([0.0, 1.0]), np.array([1e-4, 1e-4]))
     runner.start()
-    while runner.running:
-        time.sleep(0.01)
+    _wait_finished(runner)
     st = runner.stats()
     assert st.rejected_waveforms == 1 and len(sim.waveforms) == 1
 
@@ -142,8 +150,7 @@ def test_repeated_divergence_bridges_to_the_last_good_waveform():
         return original_step()
     sim.step = step
     runner.start()
-    while runner.running:
-        time.sleep(0.01)
+    _wait_finished(runner)
     st = runner.stats()
     assert st.divergences == 3 and 'reverted' in st.inlet_source
     # bridged through the override with the case cycle until the next beat (t = 2 s) ...
@@ -152,5 +159,6 @@ def test_repeated_divergence_bridges_to_the_last_good_waveform():
     np.testing.assert_allclose([q for _, q in bridged],
                                np.interp([t % 1.0 for t, _ in bridged], *case_wf), rtol=0.05)
     # ... where the re-submitted case waveform takes over
-    assert sim.waveforms[-1] is case_wf[0] or np.array_equal(sim.waveforms[-1][0], case_wf[0])
+    t_last, q_last = sim.waveforms[-1]
+    assert np.array_equal(t_last, case_wf[0]) and np.array_equal(q_last, case_wf[1])
     assert all(q is None for t, q in overrides if t > 2.01)
