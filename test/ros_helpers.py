@@ -41,6 +41,12 @@ probes:
 """
 
 
+# start_delay_s of nodes whose every frame a test must hear (realtime:=false runs the whole
+# case in well under a second). Here the listener matches a new node's publishers about 2 s
+# after the node is up; with the machine at load 2.5 (2 cores) the node's writers matched
+# after a 2 s delay in 3 of 8 runs, and the listener heard nothing. 5 s covers that.
+START_DELAY_S = 5.0
+
 CASE_T = np.array([0.0, 0.1, 0.3, 0.45, 1.0])              # inlet table of TEST_CASE [s]
 CASE_Q = np.array([2.5e-6, 1.0e-4, 2.5e-5, 0.0, 2.5e-6])   # [m^3/s]
 
@@ -120,6 +126,7 @@ class Listener:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.received: dict[str, list] = {}
+        self.subscriptions: dict[str, Any] = {}
         self.lock = threading.Lock()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
@@ -140,21 +147,40 @@ class Listener:
         def callback(msg: Any) -> None:
             with self.lock:
                 self.received[topic].append((time.monotonic(), msg))
-        self.node.create_subscription(msg_type, topic, callback, qos, raw=raw)
+        self.subscriptions[topic] = self.node.create_subscription(msg_type, topic, callback,
+                                                                 qos, raw=raw)
+
+    def wait_matched(self, timeout: float) -> float:
+        """Wait until every subscription has matched a publisher; the seconds it took.
+
+        Nodes started with ``start_delay_s`` publish nothing before that delay: a test that
+        must see every frame waits here first and fails, naming the topics, if discovery
+        has not finished in ``timeout`` seconds.
+        """
+        t0 = time.monotonic()
+        self.wait_for(lambda: all(s.get_publisher_count() for s in self.subscriptions.values()),
+                      timeout, lambda: 'publishers of ' + ', '.join(
+                          t for t, s in self.subscriptions.items() if not s.get_publisher_count()))
+        return time.monotonic() - t0
 
     def messages(self, topic: str) -> list:
         with self.lock:
             return list(self.received.get(topic, []))
 
     def wait_for(self, predicate: Callable[[], bool], timeout: float,
-                 what: str = 'condition') -> None:
-        """Poll ``predicate`` every 20 ms; AssertionError after ``timeout`` seconds."""
+                 what: str | Callable[[], str] = 'condition') -> None:
+        """Poll ``predicate`` every 20 ms; AssertionError after ``timeout`` seconds.
+
+        ``what`` names the condition in the error; a callable is evaluated at the failure,
+        so the message can show what was received instead.
+        """
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             if predicate():
                 return
             time.sleep(0.02)
-        raise AssertionError(f'timed out after {timeout:g} s waiting for {what}')
+        raise AssertionError(f'timed out after {timeout:g} s waiting for '
+                             f'{what() if callable(what) else what}')
 
     def set_parameters(self, target: str, values: dict, timeout: float = 10.0) -> list:
         """Call ``/<target>/set_parameters``; returns the SetParametersResult list."""
@@ -176,6 +202,39 @@ class Listener:
         self.node.destroy_node()
         self.context.try_shutdown()
         self._thread.join(2.0)
+
+
+def read_mcap(path: Path) -> dict[str, list]:
+    """{topic: [(log_time_ns, raw bytes, decoded)]} of an MCAP file (mcap_ros2 decoder).
+
+    The node logs every message it publishes with its stamp as log time, so a log pairs
+    the topics of one frame exactly, where best-effort subscriptions may drop some.
+    """
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    out: dict[str, list] = {}
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_summary() is not None     # summary written: file was closed
+        for _, ch, m, d in reader.iter_decoded_messages(log_time_order=True):
+            out.setdefault(ch.topic, []).append((m.log_time, m.data, d))
+    return out
+
+
+def positions_in_log(received: list, recorded: list) -> list[int]:
+    """Index in ``recorded`` of each of ``received`` (arrays), asserting they come in order.
+
+    Best effort may drop messages but never reorders or alters them: every received array is
+    a logged one, and their positions increase.
+    """
+    pos, start = [], 0
+    for k, g in enumerate(received):
+        i = next((i for i in range(start, len(recorded)) if np.array_equal(g, recorded[i])),
+                 None)
+        assert i is not None, f'received message {k} is not in the log after position {start}'
+        pos.append(i)
+        start = i + 1
+    return pos
 
 
 def diagnostics_values(msg: Any) -> dict[str, str]:

@@ -12,7 +12,7 @@ Figures measured on this machine (``pytest -s`` prints them):
   40 Pa (start-up wave front; 34 Pa later, 8 Pa RMS) with 4 axial elements, 8.7 and 1.9 Pa
   with 8 and 16: the axisymmetric model's own discretisation error, second order in h.
 * aortic bifurcation, parent axisymmetric, dt = 2 ms, periodic after 12 beats, vs the 3D
-  reference (Boileau et al. 2015, benchmark 4): p 0.97 / 0.94 / 0.91 %, q 0.52 / 0.45 /
+  reference (Boileau et al. 2015, benchmark 4): p 0.97 / 0.95 / 0.92 %, q 0.52 / 0.45 /
   1.05 % (aorta mid, junction, iliac mid); the all-1D model scores 0.99 / 0.94 / 0.91 % and
   0.54 / 0.49 / 1.03 % (test_network_benchmarks.py).
 """
@@ -34,6 +34,11 @@ from cases1d import reference_file
 CASES = Path(__file__).resolve().parents[1] / 'config' / 'cases'
 PERIOD = 1.0
 DT = 2e-3
+# (pressure, flow) RMS error bounds of the axisymmetric-parent bifurcation vs 3D, about 10 %
+# above p 0.97 / 0.95 / 0.92 %, q 0.52 / 0.45 / 1.05 % (measured); the published-level
+# 2 % / 5 % stay as the looser statement
+AXI_PARENT_REGRESSION = {'aorta_mid': (0.0107, 0.0058), 'junction': (0.0105, 0.0050),
+                         'iliac_mid': (0.0102, 0.0115)}
 
 
 def _chain(middle: str = '1d', dt: float = DT, first: str = '1d') -> 'Case':  # noqa: F821
@@ -223,3 +228,8 @@ def test_bifurcation_with_axisymmetric_parent_against_3d_reference():
               f'{res.cycles} beats')
         assert err.pressure <= 0.02 and err.flow <= 0.05, site
         assert abs(err.shift) <= 0.005
+        # regression of what we reach: about 10 % above the measured figures (module
+        # docstring), shifts 1 / 1 / 0 ms measured
+        p_max, q_max = AXI_PARENT_REGRESSION[site]
+        assert err.pressure <= p_max and err.flow <= q_max, (site, err)
+        assert abs(err.shift) <= 0.002, (site, err)

@@ -24,6 +24,16 @@ ADAN56_DT = 5e-3
 SITES = {'aorta_mid': ('B3D_AortaMid.txt', 'FV_aorta-bif.dat'),
          'junction': ('B3D_Junction.txt', 'FV_aorta_bif-bif.dat'),
          'iliac_mid': ('B3D_IliacMid.txt', 'FV_iliac-bif.dat')}
+# Regression bounds of the bifurcation's (pressure, flow) RMS errors: about 10 % above the
+# measured figures (test_aortic_bifurcation_against_3d_reference), so a solver change that
+# alters the answer fails where the published-level 2 % / 5 % would not notice it.
+REGRESSION = {'aorta_mid': (0.0110, 0.0060), 'junction': (0.0105, 0.0055),
+              'iliac_mid': (0.0100, 0.0115)}
+# Pins of the whole-network figures: within 0.5 % of the measured values (docstrings below).
+# The runs stop when a beat changes by < 1e-3 of the mean pressure (~0.1 mmHg), so an equally
+# accurate run that stops a beat earlier or later stays 4-7x inside; a 2 % change of the
+# wall stiffness or a 1 % outflow loss moves the pressures by more.
+PIN_REL = 5e-3
 
 
 def _si(d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -50,6 +60,7 @@ def test_aortic_bifurcation_against_3d_reference():
     scheme, computed the same way from its last cycle: p 0.40 / 0.46 / 0.57 %,
     q 0.81 / 1.08 / 0.54 %. The remaining pressure error is the 1D model's (it does not
     change from dt = 1 to 10 ms or from 4 to 9 elements per vessel; bench_networks.py).
+    Shifts measured 1 / 1 / 0 ms. Regression bounds: REGRESSION, and shifts within 2 ms.
     """
     case = load_case(CASES / 'aortic_bifurcation.yaml')
     period = case.inlets[0].period
@@ -73,6 +84,10 @@ def test_aortic_bifurcation_against_3d_reference():
         # the metric reproduces the FV scheme's published accuracy (about 0.5 % in pressure)
         assert theirs.pressure < 0.01 and theirs.flow < 0.02
         assert abs(ours.shift) <= 0.005       # no phase error beyond a few steps
+        # regression of what we reach (see REGRESSION)
+        p_max, q_max = REGRESSION[site]
+        assert ours.pressure <= p_max and ours.flow <= q_max, (site, ours)
+        assert abs(ours.shift) <= 0.002, (site, ours)
 
 
 # ---- whole networks ---------------------------------------------------------------------------
@@ -140,6 +155,9 @@ def test_matthys37_periodic_and_physiological():
     assert 95.0 <= sys1 <= 130.0 and 60.0 <= dia1 <= 90.0
     assert sys27 > sys1 and mean27 < mean1
     _check_outflow_balance(res, names, case)
+    # regression of today's figures (PIN_REL)
+    assert (sys1, dia1, mean1, sys27, mean27) == pytest.approx(
+        (108.5, 76.3, 92.2, 113.0, 92.0), rel=PIN_REL)
 
 
 @pytest.mark.slow
@@ -175,4 +193,9 @@ def test_adan56_periodic_and_physiological():
     assert 3.0 <= flows['internal_carotid_R'] <= 7.0
     assert 6.0 <= flows['renal_R'] <= 15.0
     _check_outflow_balance(res, names, case)
+    # regression of today's figures (PIN_REL)
+    assert (sys_a, dia_a, mean_a, sys_f, mean_r) == pytest.approx(
+        (123.3, 83.7, 105.9, 134.0, 93.6), rel=PIN_REL)
+    assert [flows[n] for n in ('common_carotid_R', 'internal_carotid_R', 'renal_R')] == \
+        pytest.approx([7.839, 4.856, 12.208], rel=PIN_REL)
 

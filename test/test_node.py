@@ -5,18 +5,15 @@ Each test starts ``python -m hemo_ros.ros.node`` on the small test bifurcation a
 """
 import json
 import signal
-import time
 
 import numpy as np
 import pytest
 
 pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from mcap.reader import make_reader  # noqa: E402
-from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 from ros_helpers import (CASE_Q, CASE_T, diagnostics_values, Listener, NodeProcess,  # noqa: E402
-                         write_test_case)
+                         positions_in_log, read_mcap, START_DELAY_S, write_test_case)
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import FluidPressure  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, String  # noqa: E402
@@ -39,17 +36,6 @@ def listener(ros_domain_id):
 @pytest.fixture
 def case_path(tmp_path):
     return write_test_case(tmp_path)
-
-
-def _mcap(path):
-    """{topic: [(log_time_ns, raw bytes, decoded)]} of an MCAP file (mcap_ros2 decoder)."""
-    out = {}
-    with open(path, 'rb') as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        assert reader.get_summary() is not None     # summary written: file was closed
-        for _, ch, m, d in reader.iter_decoded_messages(log_time_order=True):
-            out.setdefault(ch.topic, []).append((m.log_time, m.data, d))
-    return out
 
 
 def _offline(case_path, t_end, publish_every):
@@ -90,11 +76,17 @@ def test_layout_rate_and_latched_network(listener, case_path, tmp_path):
         listener.wait_for(lambda: listener.messages('network'), 10, 'latched network')
         listener.wait_for(lambda: _diag(listener), 5, 'diagnostics')
         assert node.proc.poll() is None, node.output()
-    rate = (len(rx) - n0) / (rx[-1][0] - t0)
+    # the schedule, from the stamps (simulated time in real-time mode): one message per
+    # 20 ms, at 50 Hz of stamped time; best effort may drop one (a doubled spacing), so the
+    # median spacing is exact and the count over the stamped span within 15 %
+    stamps = np.array([messages.stamp_ns(m.header.stamp) for _, m in rx[n0 - 1:]]) * 1e-9
+    assert np.median(np.diff(stamps)) == pytest.approx(0.02, abs=1e-6)
+    assert (len(stamps) - 1) / (stamps[-1] - stamps[0]) == pytest.approx(50.0, rel=0.15)
+    # the pacing: stamped time advances with the wall clock when the solver keeps up, and at
+    # the achieved real-time factor on a loaded 2-core machine: min(1, RTF) +- 15 %
+    pace = (stamps[-1] - stamps[0]) / (rx[-1][0] - t0)
     rtf = float(_diag(listener)['real_time_factor'])
-    # paced to the wall clock: 50 Hz when the solver keeps up; on a loaded 2-core machine the
-    # rate follows the achieved real-time factor, so compare with 50 Hz x min(1, RTF) +- 15 %
-    assert rate == pytest.approx(50.0 * min(1.0, rtf), rel=0.15), node.output()
+    assert pace == pytest.approx(min(1.0, rtf), rel=0.15), node.output()
     net = json.loads(listener.messages('network')[0][1].data)
     z = {s['name']: s['z'] for s in net['segments']}
     assert net['topics']['segments']['parent']['pressure'] == 'segments/parent/pressure'
@@ -119,23 +111,42 @@ def test_values_equal_offline_solver_in_fast_mode(listener, case_path, tmp_path)
     log = tmp_path / 'fast.mcap'
     node = NodeProcess({'case': str(case_path), 'dt': DT, 'publish_rate_hz': 1 / (every * DT),
                         'realtime': False, 'max_sim_time': t_end, 'mcap_path': str(log),
-                        'start_delay_s': 2.0}, tmp_path / 'node.log')
+                        'start_delay_s': START_DELAY_S}, tmp_path / 'node.log')
+    n_frames = round(t_end / (every * DT)) + 1          # frames at steps 0, 10, ..., 300
+    t_end_ns = round(t_end * 1e9)
+
+    def clock_stamps():
+        return [messages.stamp_ns(m.clock) for _, m in listener.messages('/clock')]
     try:
+        listener.wait_matched(30)
         listener.wait_for(lambda: _diag(listener).get('finished') == 'True', 40,
                           'the node to reach max_sim_time')
-        time.sleep(0.3)     # messages still in flight
+        # /clock is reliable: its last stamp is t_end, whatever the best-effort topics lost
+        listener.wait_for(lambda: clock_stamps()[-1:] == [t_end_ns], 10,
+                          lambda: f'the /clock stamp of t_end = {t_end} s (got '
+                          f'{len(clock_stamps())} stamps, last {clock_stamps()[-3:]})')
     finally:
         assert node.stop() == 0, node.output()
     ref = _offline(case_path, t_end, every)
+    assert len(ref) == n_frames
+    # reliable /clock: every frame, 20 ms apart (START_DELAY_S lets discovery finish first)
+    clock = clock_stamps()
+    assert len(clock) == n_frames and np.allclose(np.diff(clock), every * DT * 1e9, rtol=0,
+                                                  atol=1e3), clock
+    probes = listener.messages('probes/mid/pressure')
+    arrays = listener.messages('segments/right/flow')
+    print(f'received {len(probes)} probe and {len(arrays)} array messages of {n_frames} frames')
+    # best effort on localhost with a 1000-deep queue: 31 of 31 received in each of 14 runs
+    # (load 2-7 on 2 cores); at least 90 % (3 of 31 lost), or the transport is at fault
+    for topic, got in (('probes/mid/pressure', probes), ('segments/right/flow', arrays)):
+        assert len(got) >= 0.9 * n_frames, f'{topic}: {len(got)} of {n_frames} frames received'
     # the same code on the same inputs: agreement to round-off (1e-12 relative, 1e-9 Pa /
     # 1e-18 m^3/s absolute) allows for a different BLAS summation order, nothing more
-    probes = listener.messages('probes/mid/pressure')
-    assert len(probes) >= 10
     for _, msg in probes:
         k = round(messages.stamp_ns(msg.header.stamp) * 1e-9 / DT)
         np.testing.assert_allclose(msg.fluid_pressure, ref[k][1]['mid'][0], rtol=1e-12,
                                    atol=1e-9)
-    recorded = _mcap(log)
+    recorded = read_mcap(log)
     for t_ns, _, d in recorded['segments/right/flow']:
         k = round(t_ns * 1e-9 / DT)
         np.testing.assert_allclose(d.data, ref[k][0]['right'][1], rtol=1e-12, atol=1e-18)
@@ -143,11 +154,7 @@ def test_values_equal_offline_solver_in_fast_mode(listener, case_path, tmp_path)
     # received arrays are recorded ones, in order (best effort may drop a few, never reorder)
     got = [np.asarray(m.data) for _, m in listener.messages('segments/right/flow')]
     rec = [np.asarray(d.data) for _, _, d in recorded['segments/right/flow']]
-    assert len(got) >= len(rec) // 2
-    pos = [next(i for i, r in enumerate(rec) if np.array_equal(g, r)) for g in got]
-    assert pos == sorted(pos)
-    clock = [messages.stamp_ns(m.clock) for _, m in listener.messages('/clock')]
-    assert np.all(np.diff(clock) > 0) and clock[-1] == round(t_end * 1e9)
+    positions_in_log(got, rec)
 
 
 def _swing(arrays, t_from, t_to):
@@ -177,7 +184,7 @@ def test_new_waveform_changes_downstream_flow_within_a_beat(listener, case_path,
                           'three more beats')    # boundary + 2 periods is inside these
     finally:
         assert node.stop() == 0, node.output()
-    rec = _mcap(log)
+    rec = read_mcap(log)
     (t_in_ns, _, _), = rec['inlet/waveform']
     period = 1.0                                   # the test case's cycle [s]
     epoch = rec['network'][0][0]                   # stamp of simulated t = 0 [ns]
@@ -265,7 +272,7 @@ def test_signal_leaves_valid_mcap_with_every_received_message(listener, case_pat
     flow.publish(Float64(data=1.5e-4))
     listener.wait_for(lambda: len(listener.messages(topics[0])) > 80, 20, 'more messages')
     assert node.stop(sig) == 0, node.output()
-    recorded = _mcap(log)
+    recorded = read_mcap(log)
     for topic in topics:
         rx = [bytes(m) for _, m in listener.messages(topic)]
         rec = [raw for _, raw, _ in recorded[topic]]
@@ -347,26 +354,37 @@ def test_heart_rate_parameter_takes_effect_while_running(listener, case_path, tm
 
 def test_wall_stress_topics_follow_the_laplace_law(listener, case_path, tmp_path):
     """`publish_wall_stress:=true` adds segments/<name>/hoop_stress = p R / h (thin wall)."""
-    for topic in ('segments/parent/hoop_stress', 'segments/parent/pressure'):
-        listener.subscribe(topic, Float64MultiArray, qos.sensor_qos(200))
+    listener.subscribe('segments/parent/hoop_stress', Float64MultiArray, qos.sensor_qos(200))
+    listener.subscribe('/diagnostics', DiagnosticArray, qos.reliable_qos())
+    log = tmp_path / 'stress.mcap'
     params = {'case': str(case_path), 'dt': DT, 'realtime': False, 'max_sim_time': 0.2,
-              'publish_wall_stress': True}
+              'publish_wall_stress': True, 'mcap_path': str(log), 'start_delay_s': START_DELAY_S}
     with NodeProcess(params, tmp_path / 'node.log') as node:
+        listener.wait_for(lambda: _diag(listener).get('finished') == 'True', 30,
+                          'the node to reach max_sim_time')
         listener.wait_for(lambda: len(listener.messages('segments/parent/hoop_stress')) > 5,
-                          30, 'hoop stress messages')
-        seen = -1
-        while seen != len(listener.messages('segments/parent/hoop_stress')):
-            seen = len(listener.messages('segments/parent/hoop_stress'))
-            time.sleep(1.0)                       # until max_sim_time: no more frames
+                          10, 'hoop stress messages')
         out = node.output()
     last = listener.messages('segments/parent/hoop_stress')[-1][1]
     assert last.layout.dim[0].label == 'node', out
-    sigma = np.asarray(last.data)
-    p = np.asarray(listener.messages('segments/parent/pressure')[-1][1].data)
+    # pair stress and pressure of the same frame by their stamp (the log time), from the log
+    rec = read_mcap(log)
+    stress = {t: np.asarray(d.data) for t, _, d in rec['segments/parent/hoop_stress']}
+    pressure = {t: np.asarray(d.data) for t, _, d in rec['segments/parent/pressure']}
+    assert len(stress) > 5 and stress.keys() == pressure.keys()
+    positions_in_log([np.asarray(m.data) for _, m in
+                      listener.messages('segments/parent/hoop_stress')], list(stress.values()))
     # the test case's parent: linear elastic, R_ref = 6 mm, h_ref = 1 mm, E = 0.4 MPa at
     # p_ref = 0; an incompressible wall keeps R h = R_ref h_ref, so sigma = p R^2 / (R_ref h_ref)
     R_ref, h_ref = 6.0e-3, 1.0e-3
     stiffness = 4.0e5 * h_ref / (R_ref * 0.75)
-    R = R_ref * (1.0 + p / stiffness)
-    # R from p through the tube law: exact up to the Newton tolerance (1e-6 scaled residual)
-    np.testing.assert_allclose(sigma, p * R ** 2 / (R_ref * h_ref), rtol=1e-6)
+    worst = 0.0
+    for t, p in pressure.items():
+        R = R_ref * (1.0 + p / stiffness)
+        expected = p * R ** 2 / (R_ref * h_ref)
+        worst = max(worst, float(np.max(np.abs(stress[t] / expected - 1.0), initial=0.0,
+                                        where=p != 0.0)))
+        # R from p through the tube law: exact up to the Newton tolerance (1e-6 scaled
+        # residual, the bound); measured 5.4e-9 at worst over the frames
+        np.testing.assert_allclose(stress[t], expected, rtol=1e-6, atol=1e-9)
+    print(f'hoop stress vs p R^2 / (R_ref h_ref): worst relative difference {worst:.2e}')

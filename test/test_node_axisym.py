@@ -7,7 +7,6 @@ profile at each probe as standard messages, describe them on the latched ``netwo
 publish the same numbers as the offline CoupledSimulation.
 """
 import json
-import time
 
 import numpy as np
 import pytest
@@ -19,10 +18,17 @@ from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
 from hemo_ros.case import load_case  # noqa: E402
 from hemo_ros.coupled import CoupledSimulation, make_simulation  # noqa: E402
-from hemo_ros.io import messages  # noqa: E402
 from hemo_ros.ros import qos  # noqa: E402
 
-from ros_helpers import REPO, Listener, NodeProcess, diagnostics_values  # noqa: E402
+from ros_helpers import (  # noqa: E402
+    REPO,
+    START_DELAY_S,
+    Listener,
+    NodeProcess,
+    diagnostics_values,
+    positions_in_log,
+    read_mcap,
+)
 
 DT = 2e-3
 CASE = f"""\
@@ -63,6 +69,11 @@ def _diag(listener):
     return diagnostics_values(msgs[-1][1]) if msgs else {}
 
 
+def _value(msg):
+    """The payload of a FluidPressure (a float) or a Float64MultiArray (an array)."""
+    return msg.fluid_pressure if hasattr(msg, 'fluid_pressure') else np.asarray(msg.data)
+
+
 def _offline(path, t_end, every):
     """{step: (wss, {probe: (r, u)}, {probe: p})} of the offline model at publish steps."""
     sim = make_simulation(load_case(path))
@@ -91,13 +102,15 @@ def test_axisymmetric_segment_publishes_wss_and_profiles(listener, tmp_path):
     for topic, kind in topics.items():
         listener.subscribe(topic, kind, qos.sensor_qos(1000))
     listener.subscribe('/diagnostics', DiagnosticArray, qos.reliable_qos())
+    log = tmp_path / 'axisym.mcap'
     node = NodeProcess({'case': str(path), 'publish_rate_hz': 1 / (every * DT),
                         'segment_rate_hz': 1 / (every * DT), 'realtime': False,
-                        'max_sim_time': t_end, 'start_delay_s': 2.0}, tmp_path / 'node.log')
+                        'max_sim_time': t_end, 'start_delay_s': START_DELAY_S,
+                        'mcap_path': str(log)}, tmp_path / 'node.log')
     try:
+        listener.wait_matched(30)
         listener.wait_for(lambda: _diag(listener).get('finished') == 'True', 60,
                           'the node to reach max_sim_time')
-        time.sleep(0.3)
         listener.subscribe('network', String, qos.latched_qos())
         listener.wait_for(lambda: listener.messages('network'), 10, 'latched network')
     finally:
@@ -111,28 +124,33 @@ def test_axisymmetric_segment_publishes_wss_and_profiles(listener, tmp_path):
                                                   'outlet': 'probes/outlet/velocity_profile'}
     assert 'channel' in net['velocity_profile_layout'] and net['units']['velocity'] == 'm/s'
     ref = _offline(path, t_end, every)
-    wss = listener.messages('segments/cca/wall_shear_stress')
-    prof = listener.messages('probes/mid/velocity_profile')
-    assert len(wss) >= 10 and len(prof) >= 10 and listener.messages('probes/outlet/'
-                                                                    'velocity_profile')
-    # the stamps are simulated time (realtime:=false); locate each sample by its arrival
-    # order against the probe pressure stamps published in the same frame
-    stamps = [round(messages.stamp_ns(m.header.stamp) * 1e-9 / DT)
-              for _, m in listener.messages('probes/mid/pressure')]
-    for _, msg in listener.messages('probes/mid/pressure'):
-        k = round(messages.stamp_ns(msg.header.stamp) * 1e-9 / DT)
-        np.testing.assert_allclose(msg.fluid_pressure, ref[k][2]['mid'], rtol=1e-12)
-    (dim,) = wss[-1][1].layout.dim
+    # the stamps are simulated time (realtime:=false): the log pairs every frame's topics by
+    # stamp, and the same code on the same inputs equals the offline model to round-off
+    rec = read_mcap(log)
+    frames = {topic: {round(t * 1e-9 / DT): _value(d) for t, _, d in rec[topic]}
+              for topic in topics}
+    for topic, by_step in frames.items():
+        assert sorted(by_step) == sorted(ref), topic          # every frame logged, once
+    for k, (w_ref, prof_ref, p_ref) in ref.items():
+        np.testing.assert_allclose(frames['probes/mid/pressure'][k], p_ref['mid'], rtol=1e-12)
+        np.testing.assert_allclose(frames['segments/cca/wall_shear_stress'][k], w_ref,
+                                   rtol=1e-10, atol=1e-12)
+        for probe in ('mid', 'outlet'):
+            r, u = frames[f'probes/{probe}/velocity_profile'][k].reshape(2, -1)
+            np.testing.assert_allclose(r, prof_ref[probe][0], rtol=1e-12)
+            np.testing.assert_allclose(u, prof_ref[probe][1], rtol=1e-10, atol=1e-12)
+    # what the listener received is what was logged, in order, and most of it: best effort
+    # on localhost with a 1000-deep queue: 21 of 21 in each of 6 runs; allow 10 % lost
+    for topic in topics:
+        got = listener.messages(topic)
+        positions_in_log([_value(m) for _, m in got],
+                         [frames[topic][k] for k in sorted(frames[topic])])
+        print(f'{topic}: received {len(got)} of {len(ref)} frames')
+        assert len(got) >= 0.9 * len(ref), f'{topic}: {len(got)} of {len(ref)} frames'
+    (dim,) = listener.messages('segments/cca/wall_shear_stress')[-1][1].layout.dim
     assert (dim.label, dim.size) == ('node', len(seg['z']))
+    prof = listener.messages('probes/mid/velocity_profile')
     d0, d1 = prof[-1][1].layout.dim
     assert (d0.label, d0.size, d1.label) == ('channel', 2, 'sample')
-    # same code, same inputs: equal to round-off, in the same order as the offline frames
-    # (sensor QoS with a 1000-deep queue on localhost drops nothing here)
-    assert len(wss) == len(stamps)
-    for (_, w), (_, p), k in zip(wss, prof, stamps):
-        np.testing.assert_allclose(w.data, ref[k][0], rtol=1e-10, atol=1e-12)
-        r, u = np.asarray(p.data).reshape(2, -1)
-        np.testing.assert_allclose(r, ref[k][1]['mid'][0], rtol=1e-12)
-        np.testing.assert_allclose(u, ref[k][1]['mid'][1], rtol=1e-10, atol=1e-12)
     r, u = np.asarray(prof[-1][1].data).reshape(2, -1)
     assert r[0] == 0.0 and u[-1] == 0.0 and np.all(np.diff(r) > 0)   # axis to wall, no slip

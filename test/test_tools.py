@@ -2,7 +2,6 @@
 import csv
 import json
 import os
-from pathlib import Path
 import re
 import subprocess
 import sys
@@ -116,7 +115,9 @@ def test_replay_reproduces_recorded_messages_on_schedule(ros_domain_id, tmp_path
         stamps = [messages.stamp_ns(m.header.stamp) for _, m in got]
         assert stamps == sorted(stamps)
         # schedule: receive-time spacing follows the recorded 20 ms / rate; +-25 % allows for
-        # scheduling noise on a shared machine
+        # scheduling noise on a shared machine. (Arrival times, not stamps: the replay keeps
+        # the recorded stamps, so its wall-clock pacing shows only in when messages arrive;
+        # the median ignores the odd late delivery.)
         rx = np.array([t for t, _ in got])
         spacing = np.median(np.diff(rx))
         assert spacing == pytest.approx(PERIOD_NS * 1e-9 / rate, rel=0.25)
@@ -136,6 +137,8 @@ def test_echo_topics_and_hz_on_a_looping_replay(ros_domain_id, tmp_path):
         end = time.monotonic() + 30
         while 'hemo-replay:' not in replay.output() and time.monotonic() < end:
             time.sleep(0.1)     # publishers exist once the replay announces itself
+        assert 'hemo-replay:' in replay.output(), \
+            f'replay did not announce itself within 30 s:\n{replay.output()}'
         topics = _tool('topics', '-t', '--wait', '4.0')
         assert '/segments/a/pressure [std_msgs/msg/Float64MultiArray]' in topics.stdout
         assert '/probes/m/pressure [sensor_msgs/msg/FluidPressure]' in topics.stdout
@@ -146,7 +149,9 @@ def test_echo_topics_and_hz_on_a_looping_replay(ros_domain_id, tmp_path):
         assert docs[0]['layout']['dim'][0]['label'] == 'node'
         assert any(np.array_equal(docs[0]['data'], a) for a in arrays)
         latched = _tool('echo', 'network', '--once', '--timeout', '20')
-        assert json.loads(yaml.safe_load(latched.stdout.split('---')[0])['data'])
+        assert latched.returncode == 0, latched.stderr
+        network = json.loads(yaml.safe_load(latched.stdout.split('---')[0])['data'])
+        assert network == {'segments': [{'name': 'a'}]}          # the recorded description
         hz = _tool('hz', 'probes/m/pressure', '--duration', '4', '--window', '2')
         rates = [float(m) for m in re.findall(r'average rate: ([0-9.]+) Hz', hz.stdout)]
         # recorded at 50 Hz, replayed at rate 1 (the loop restart adds one short gap)
@@ -161,5 +166,4 @@ def test_tools_module_usage_message():
     env = dict(os.environ, PYTHONPATH=str(REPO))
     r = subprocess.run([sys.executable, '-m', 'hemo_ros.ros.tools'], env=env,
                        capture_output=True, text=True, timeout=30)
-    assert r.returncode == 2 and 'replay' in r.stderr
-    assert Path(REPO / 'hemo_ros' / 'ros' / 'tools.py').is_file()
+    assert r.returncode == 2 and '{replay,echo,topics,hz}' in r.stderr, r.stderr
