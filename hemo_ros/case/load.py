@@ -1,15 +1,16 @@
-"""Case description: frozen dataclasses parsed once from a YAML case file.
+"""Load and validate a case file: YAML -> the frozen :class:`~hemo_ros.case.schema.Case`.
 
-The solver core receives only these dataclasses, never a dict. All values are SI
-(m, s, kg, Pa, m^3/s). ``load_case(path)`` validates and builds a :class:`Case`;
-``case_from_dict`` does the same for an already parsed mapping and ``dump_case`` writes a
-case back to YAML (the inlet waveform inlined as a table). The file format is described in
-``notes/case_format.md``; every rejected input raises a ``ValueError`` whose message names
-the file, the field path (``vessels[2] (name 'd1').wall.E``) and the fix.
+``load_case(path)`` reads, validates and builds a :class:`Case`; ``case_from_dict`` does the
+same for an already parsed mapping. Every rejected input raises a ``ValueError`` whose
+message names the file, the field path (``vessels[2] (name 'd1').wall.E``) and the fix
+(:func:`field_error`). The keys, units and defaults are those of :mod:`hemo_ros.case.schema`
+(listed in ``docs/case-file.md``). Checks that only a model can make (a tube law's or a blood
+law's own parameter constraints) run when the solver builds the model
+(:func:`hemo_ros.solver.model.check_models`), with the same message form.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 import difflib
 import math
 from pathlib import Path
@@ -19,161 +20,51 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Sequence
 import numpy as np
 import yaml
 
-
-@dataclass(frozen=True)
-class Blood:
-    """Blood properties: density [kg/m^3], dynamic viscosity [Pa s], rheology model."""
-
-    density: float = 1060.0
-    viscosity: float = 4.0e-3
-    model: str = 'newtonian'
-    # (name, value) pairs of the non-Newtonian law's parameters, SI units; names as in
-    # hemo_ros.solver.models.blood.model_parameters(model), unset ones keep their defaults.
-    parameters: tuple[tuple[str, float], ...] = ()
-
-
-@dataclass(frozen=True)
-class Profile:
-    """A priori axial velocity profile: 'flat', 'parabolic' or 'polynomial' (order gamma)."""
-
-    kind: str = 'polynomial'
-    gamma: float = 9.0
-
-
-@dataclass(frozen=True)
-class WallLayer:
-    """One layer of a layered (media + adventitia) wall, innermost first."""
-
-    thickness: float                # [m]
-    E: float                        # long-term (relaxed) Young's modulus [Pa]
-    poisson: float = 0.5
-    tau_sigma: float = 0.0          # SLS relaxation times [s] (0: elastic)
-    tau_epsilon: float = 0.0
-    prony_moduli: tuple[float, ...] = ()   # Maxwell-element moduli E_n [Pa]
-    prony_rates: tuple[float, ...] = ()    # their relaxation rates beta_n [1/s]
-
-
-@dataclass(frozen=True)
-class Wall:
-    """Tube law of one vessel.
-
-    kind 'linear_elastic': p = p_ref + E h / (R_ref (1 - nu^2)) (sqrt(A/A_ref) - 1), the
-    radius given for the vessel being R_ref, the lumen radius at ``reference_pressure``.
-    Other kinds ('kelvin_voigt', 'sls', 'prony', 'two_layer', 'gent') are documented in
-    hemo_ros.solver.models and use the extra fields below.
-    kind 'olufsen': p = p_ref + 4/3 (k1 exp(k2 R_ref) + k3) (1 - sqrt(A_ref/A))
-    (Olufsen 2000), k1 [Pa], k2 [1/m], k3 [Pa].
-    """
-
-    kind: str = 'linear_elastic'
-    E: float = 0.0                  # Young's modulus [Pa]
-    thickness: float = 0.0          # wall thickness h [m]
-    poisson: float = 0.5            # Poisson ratio [-]
-    reference_pressure: float = 0.0  # pressure at which the radius is given [Pa]
-    k1: float = 0.0
-    k2: float = 0.0
-    k3: float = 0.0
-    wall_viscosity: float = 0.0     # Kelvin-Voigt wall viscosity phi [Pa s]
-    tau_sigma: float = 0.0          # standard linear solid relaxation times [s]
-    tau_epsilon: float = 0.0
-    prony_moduli: tuple[float, ...] = ()   # generalised Maxwell moduli E_n [Pa]
-    prony_rates: tuple[float, ...] = ()    # relaxation rates beta_n [1/s]
-    layers: tuple[WallLayer, ...] = ()     # two-layer wall (media, adventitia)
-    shear_modulus: float = 0.0      # Gent hyperelastic G [Pa]
-    jm: float = 0.0                 # Gent limiting chain extensibility J_m [-]
+from hemo_ros.case.schema import (
+    BLOOD_MODEL_NAMES,
+    BLOOD_PARAMETERS,
+    COMPLIANCE_RANGE,
+    DENSITY_RANGE,
+    E_RANGE,
+    INLET_KEYS,
+    INLET_TYPES,
+    JUNCTION_PRESSURES,
+    LAYER_KEYS,
+    LENGTH_MAX,
+    OUTLET_KEYS,
+    OUTLET_TYPES,
+    PERIODIC_TOL,
+    PROBE_KEYS,
+    PROFILE_TYPES,
+    RADIUS_RANGE,
+    REFERENCE_PRESSURE_RANGE,
+    RESISTANCE_RANGE,
+    SOLVER_KEYS,
+    THICKNESS_RANGE,
+    TIME_SCHEMES,
+    TOP_KEYS,
+    VESSEL_KEYS,
+    VESSEL_MODELS,
+    VISCOSITY_RANGE,
+    WALL_DEFAULTS,
+    WALL_KEYS,
+    WALL_TYPES,
+    Blood,
+    Case,
+    Inlet,
+    Outlet,
+    Probe,
+    Profile,
+    SolverSettings,
+    Vessel,
+    Wall,
+    WallLayer,
+)
 
 
-@dataclass(frozen=True)
-class Vessel:
-    """One arterial segment from node ``source`` to node ``target`` (graph node ids)."""
-
-    name: str
-    length: float                   # [m]
-    radius_proximal: float          # lumen radius at z = 0, at the wall reference pressure [m]
-    radius_distal: float            # lumen radius at z = length [m]
-    elements: int                   # number of quadratic 3-node elements
-    source: str
-    target: str
-    wall: Wall
-    profile: Profile = field(default_factory=Profile)
-    model: str = '1d'               # '1d' or 'axisymmetric' (u(r, z) on 9-node elements)
-    radial_elements: int = 8        # axisymmetric model: elements across the radius
-
-
-@dataclass(frozen=True)
-class Inlet:
-    """Prescribed periodic inlet waveform at the ``source`` end of ``vessel``.
-
-    kind 'flow': values are flow rate [m^3/s]; kind 'velocity': cross-section mean
-    velocity [m/s]. ``t`` [s] starts at 0; ``period`` [s] is one cardiac cycle.
-    """
-
-    vessel: str
-    t: tuple[float, ...]
-    values: tuple[float, ...]
-    period: float
-    kind: str = 'flow'
-    scale: float = 1.0
-
-
-@dataclass(frozen=True)
-class Outlet:
-    """Terminal boundary at the ``target`` end of ``vessel``.
-
-    kind 'windkessel3': R1 [Pa s/m^3] in series with (C [m^3/Pa] parallel R2);
-    'resistance': p - venous_pressure = R1 q; 'non_reflecting': no incoming wave;
-    'flow' (built by code, not case files): flow set from outside each step, to couple
-    another model such as an axisymmetric vessel.
-    """
-
-    vessel: str
-    kind: str = 'windkessel3'
-    R1: float = 0.0
-    C: float = 0.0
-    R2: float = 0.0
-    venous_pressure: float = 0.0    # [Pa]
-
-
-@dataclass(frozen=True)
-class Probe:
-    """Named output location: ``at`` is the fraction (0..1) of the vessel length."""
-
-    name: str
-    vessel: str
-    at: float
-
-
-@dataclass(frozen=True)
-class SolverSettings:
-    """Time stepping and Newton settings."""
-
-    dt: float = 1.0e-3              # [s]
-    theta: float = 0.5              # 0.5 = Crank-Nicolson
-    time_scheme: str = 'theta'      # 'theta' (theta rule), 'bdf2' (L-stable) or 'galerkin' (cG(1))
-    cycles: int = 20                # maximum number of cardiac cycles
-    min_cycles: int = 2
-    periodic_tol: float = 1.0e-3    # relative cycle-to-cycle change that ends the run
-    newton_tol: float = 1.0e-6      # scaled residual (update: its square root); ~0.1 Pa
-    max_newton: int = 12
-    junction_pressure: str = 'static'   # 'static' or 'total' (p + rho u^2 / 2)
-    initial_pressure: Optional[float] = None  # [Pa]; None: estimated from the outlets
-    # modified Newton: keep the factorised tangent while it converges
-    reuse_jacobian: bool = True
-
-
-@dataclass(frozen=True)
-class Case:
-    """A complete simulation case."""
-
-    name: str
-    blood: Blood
-    vessels: tuple[Vessel, ...]
-    inlets: tuple[Inlet, ...]
-    outlets: tuple[Outlet, ...]
-    probes: tuple[Probe, ...] = ()
-    solver: SolverSettings = field(default_factory=SolverSettings)
-    description: str = ''
-    source_path: str = ''
+def field_error(file: str, path: str, problem: str, fix: str) -> ValueError:
+    """The ValueError for an invalid case field: file, field path, problem and fix."""
+    return ValueError(f'{file}: {path or "<top level>"}: {problem}. Fix: {fix}.')
 
 
 # ---------------------------------------------------------------------------------------
@@ -182,23 +73,6 @@ class Case:
 
 _REQUIRED = object()
 
-PROFILE_TYPES = ('polynomial', 'parabolic', 'flat')
-INLET_TYPES = ('flow', 'velocity')
-OUTLET_TYPES = ('windkessel3', 'resistance', 'non_reflecting')
-JUNCTION_PRESSURES = ('static', 'total')
-
-# Plausible SI ranges: a value outside them is almost always a unit mistake (mm for m,
-# kPa for Pa, cgs for SI), so it is rejected with a hint instead of simulated.
-RADIUS_RANGE = (1.0e-4, 0.05)           # [m]
-LENGTH_MAX = 2.0                        # [m]
-E_RANGE = (1.0e4, 1.0e8)                # [Pa]
-THICKNESS_RANGE = (1.0e-5, 5.0e-3)      # [m]
-DENSITY_RANGE = (900.0, 1200.0)         # [kg/m^3]
-VISCOSITY_RANGE = (1.0e-4, 0.1)         # [Pa s]
-REFERENCE_PRESSURE_RANGE = (-2.0e4, 5.0e4)  # [Pa]
-RESISTANCE_RANGE = (1.0e5, 1.0e13)      # [Pa s/m^3], for non-zero resistances
-COMPLIANCE_RANGE = (1.0e-14, 1.0e-6)    # [m^3/Pa]
-PERIODIC_TOL = 0.01                     # first/last inlet value mismatch, fraction of peak
 
 
 @dataclass(frozen=True)
@@ -217,8 +91,7 @@ class _Ctx:
 
     def fail(self, problem: str, fix: str) -> None:
         """Raise the ValueError for this field: file, field path, problem and fix."""
-        where = self.path or '<top level>'
-        raise ValueError(f'{self.file}: {where}: {problem}. Fix: {fix}.')
+        raise field_error(self.file, self.path, problem, fix)
 
 
 def _did_you_mean(word: str, choices: Iterable[str]) -> str:
@@ -377,33 +250,21 @@ def _resistance_check(value: float, ctx: _Ctx) -> None:
 # ---------------------------------------------------------------------------------------
 
 def _parse_blood(data: Any, ctx: _Ctx) -> Blood:
-    # Imported here: the solver's model modules import this module.
-    from hemo_ros.solver.models import blood as laws
     d = _check_keys(data if data is not None else {},
                     ('density', 'viscosity', 'model', 'parameters'), ctx)
     density = _number(d, 'density', ctx, Blood.density, _in_range(
         *DENSITY_RANGE, 'kg/m^3', 'give the density in kg/m^3 (1.06 g/cm^3 -> 1060)'))
     viscosity = _number(d, 'viscosity', ctx, Blood.viscosity, _in_range(
         *VISCOSITY_RANGE, 'Pa s', 'give the viscosity in Pa s (4 mPa s or 0.04 P -> 4.0e-3)'))
-    model = _choice(d, 'model', ctx, tuple(laws.BLOOD_MODELS), 'newtonian')
+    model = _choice(d, 'model', ctx, BLOOD_MODEL_NAMES, 'newtonian')
     c = ctx.sub('parameters')
-    raw = _check_keys(d.get('parameters') or {}, laws.model_parameters(model), c)
+    raw = _check_keys(d.get('parameters') or {}, BLOOD_PARAMETERS[model], c)
     params = tuple((str(k), _number(raw, k, c)) for k in raw)
-    blood = Blood(density, viscosity, model, params)
-    try:
-        laws.blood_from_case(blood)
-    except ValueError as err:
-        c.fail(str(err), f'give valid {model} parameters (see hemo_ros.solver.models.blood)')
-    return blood
-
-
-_SOLVER_KEYS = ('dt', 'theta', 'cycles', 'min_cycles', 'periodic_tol', 'newton_tol',
-                'max_newton', 'junction_pressure', 'initial_pressure', 'reuse_jacobian',
-                'time_scheme')
+    return Blood(density, viscosity, model, params)
 
 
 def _parse_solver(data: Any, ctx: _Ctx) -> SolverSettings:
-    d = _check_keys(data if data is not None else {}, _SOLVER_KEYS, ctx)
+    d = _check_keys(data if data is not None else {}, SOLVER_KEYS, ctx)
     s = SolverSettings()
     theta = _in_range(0.5, 1.0, '', 'use theta between 0.5 (Crank-Nicolson) and 1 (Euler)')
     cycles = _integer(d, 'cycles', ctx, s.cycles)
@@ -423,7 +284,7 @@ def _parse_solver(data: Any, ctx: _Ctx) -> SolverSettings:
         newton_tol=_number(d, 'newton_tol', ctx, s.newton_tol, _positive),
         max_newton=_integer(d, 'max_newton', ctx, s.max_newton),
         junction_pressure=_choice(d, 'junction_pressure', ctx, JUNCTION_PRESSURES, 'static'),
-        time_scheme=_choice(d, 'time_scheme', ctx, ('theta', 'bdf2', 'galerkin'), 'theta'),
+        time_scheme=_choice(d, 'time_scheme', ctx, TIME_SCHEMES, 'theta'),
         initial_pressure=initial,
         reuse_jacobian=_flag(d, 'reuse_jacobian', ctx, s.reuse_jacobian))
 
@@ -438,22 +299,6 @@ def _parse_profile(data: Any, ctx: _Ctx) -> Profile:
     return Profile(kind, _number(d, 'gamma', ctx, Profile.gamma, _positive))
 
 
-_ELASTIC = ('E', 'thickness', 'poisson', 'reference_pressure')
-_WALL_KEYS = {
-    'linear_elastic': _ELASTIC,
-    'olufsen': ('k1', 'k2', 'k3', 'poisson', 'reference_pressure'),
-    'kelvin_voigt': _ELASTIC + ('wall_viscosity',),
-    'sls': _ELASTIC + ('tau_sigma', 'tau_epsilon'),
-    'prony': _ELASTIC + ('prony_moduli', 'prony_rates'),
-    'two_layer': ('layers', 'reference_pressure'),
-    'gent': ('shear_modulus', 'E', 'jm', 'thickness', 'poisson', 'reference_pressure'),
-}
-WALL_TYPES = tuple(_WALL_KEYS)
-_LAYER_KEYS = ('thickness', 'E', 'poisson', 'tau_sigma', 'tau_epsilon', 'prony_moduli',
-               'prony_rates')
-_WALL_DEFAULTS = {'poisson': 0.5, 'reference_pressure': 0.0, 'tau_sigma': 0.0,
-                  'shear_modulus': 0.0,
-                  'tau_epsilon': 0.0, 'prony_moduli': (), 'prony_rates': ()}
 _WALL_CHECKS: dict[str, Callable[[float, _Ctx], None]] = {
     'E': _in_range(*E_RANGE, 'Pa', "give Young's modulus in Pa, e.g. 700 kPa -> 7.0e5"),
     'thickness': _in_range(*THICKNESS_RANGE, 'm',
@@ -485,7 +330,7 @@ def _wall_fields(d: Mapping, keys: Sequence[str], ctx: _Ctx,
                  defaults: Optional[Mapping[str, Any]] = None) -> dict[str, Any]:
     """Parse the numeric (and list) fields ``keys`` of a wall or wall layer mapping."""
     out: dict[str, Any] = {}
-    defaults = {**_WALL_DEFAULTS, **(defaults or {})}
+    defaults = {**WALL_DEFAULTS, **(defaults or {})}
     for key in keys:
         default = defaults.get(key, _REQUIRED)
         if key in ('prony_moduli', 'prony_rates'):
@@ -512,8 +357,8 @@ def _parse_layers(d: Mapping, ctx: _Ctx) -> tuple[WallLayer, ...]:
     layers = []
     for i, item in enumerate(items):
         c = ctx.sub('layers').sub(i)
-        layer = _check_keys(item, _LAYER_KEYS, c, required=('thickness', 'E'))
-        layers.append(WallLayer(**_wall_fields(layer, _LAYER_KEYS, c)))
+        layer = _check_keys(item, LAYER_KEYS, c, required=('thickness', 'E'))
+        layers.append(WallLayer(**_wall_fields(layer, LAYER_KEYS, c)))
     return tuple(layers)
 
 
@@ -527,28 +372,13 @@ def _merge(defaults: Mapping, own: Any, ctx: _Ctx) -> dict:
 
 def _parse_wall(data: Mapping, radius: float, ctx: _Ctx) -> Wall:
     kind = _choice(data, 'type', ctx, WALL_TYPES, 'linear_elastic')
-    d = _check_keys(data, ('type',) + _WALL_KEYS[kind], ctx)
+    d = _check_keys(data, ('type',) + WALL_KEYS[kind], ctx)
     # Gent: E is optional (the law takes G = E / 3 when shear_modulus is not given).
-    fields = _wall_fields(d, _WALL_KEYS[kind], ctx, {'E': 0.0} if kind == 'gent' else None)
+    fields = _wall_fields(d, WALL_KEYS[kind], ctx, {'E': 0.0} if kind == 'gent' else None)
     wall = Wall(kind, **fields)
     if kind == 'olufsen':
         _check_olufsen(wall, radius, ctx)
-    _check_wall_model(wall, radius, ctx)
     return wall
-
-
-def _check_wall_model(wall: Wall, radius: float, ctx: _Ctx) -> None:
-    """Let the tube-law class of ``wall.kind`` reject values only it knows are invalid."""
-    # Imported here: the wall models import this module; each registers its kinds.
-    from hemo_ros.solver.models import hyperelastic, layered, viscoelastic  # noqa: F401
-    from hemo_ros.solver.models.wall import WALL_MODELS
-    if wall.kind not in WALL_MODELS:
-        ctx.sub('type').fail(f'no tube law is registered for {wall.kind!r}',
-                             f'use one of {sorted(WALL_MODELS)}')
-    try:
-        WALL_MODELS[wall.kind].from_specs([wall], np.array([radius]))
-    except ValueError as err:
-        ctx.fail(str(err), f'correct the {wall.kind} wall parameters')
 
 
 def _check_olufsen(w: Wall, radius: float, ctx: _Ctx) -> None:
@@ -558,12 +388,6 @@ def _check_olufsen(w: Wall, radius: float, ctx: _Ctx) -> None:
     if w.k1 * math.exp(w.k2 * radius) + w.k3 <= 0.0:
         ctx.fail('k1 exp(k2 r) + k3 is not positive at the vessel radius',
                  'give k1 >= 0, k3 >= 0 with at least one positive')
-
-
-_VESSEL_KEYS = ('name', 'source', 'target', 'length', 'radius', 'radius_proximal',
-                'radius_distal', 'elements', 'element_length', 'profile', 'wall', 'model',
-                'radial_elements')
-VESSEL_MODELS = ('1d', 'axisymmetric')
 
 
 def _parse_radii(d: Mapping, ctx: _Ctx) -> tuple[float, float]:
@@ -595,7 +419,7 @@ def _parse_vessel(data: Any, index: int, defaults: Mapping, ctx: _Ctx) -> Vessel
     raw = _mapping(data, ctx.sub(index))
     name = raw.get('name') if isinstance(raw.get('name'), str) else ''
     c = ctx.sub(index, name)
-    d = _check_keys(raw, _VESSEL_KEYS, c, required=('name', 'source', 'target', 'length'))
+    d = _check_keys(raw, VESSEL_KEYS, c, required=('name', 'source', 'target', 'length'))
     name = _text(d, 'name', c)
     length = _number(d, 'length', c, check=_length_check)
     r0, r1 = _parse_radii(d, c)
@@ -679,7 +503,7 @@ def _inlet_period(d: Mapping, arr: np.ndarray, ctx: _Ctx) -> float:
 
 def _parse_inlet(data: Any, index: int, ctx: _Ctx, base_dir: Path) -> Inlet:
     c = ctx.sub(index)
-    d = _check_keys(data, ('vessel', 'type', 'file', 'table', 'period', 'scale'), c,
+    d = _check_keys(data, INLET_KEYS, c,
                     required=('vessel',))
     arr = _read_table(d, c, base_dir)
     _check_waveform(arr, c.sub('file' if 'file' in d else 'table'))
@@ -690,17 +514,10 @@ def _parse_inlet(data: Any, index: int, ctx: _Ctx, base_dir: Path) -> Inlet:
                  _inlet_period(d, arr, c), _choice(d, 'type', c, INLET_TYPES, 'flow'), scale)
 
 
-_OUTLET_KEYS = {
-    'windkessel3': ('vessel', 'type', 'R1', 'C', 'R2', 'venous_pressure'),
-    'resistance': ('vessel', 'type', 'R1', 'venous_pressure'),
-    'non_reflecting': ('vessel', 'type'),
-}
-
-
 def _parse_outlet(data: Any, index: int, ctx: _Ctx) -> Outlet:
     c = ctx.sub(index)
     kind = _choice(_mapping(data, c), 'type', c, OUTLET_TYPES, 'windkessel3')
-    d = _check_keys(data, _OUTLET_KEYS[kind], c, required=('vessel',))
+    d = _check_keys(data, OUTLET_KEYS[kind], c, required=('vessel',))
     vessel = _text(d, 'vessel', c)
     if kind == 'non_reflecting':
         return Outlet(vessel, kind)
@@ -718,7 +535,7 @@ def _parse_outlet(data: Any, index: int, ctx: _Ctx) -> Outlet:
 
 def _parse_probe(data: Any, index: int, ctx: _Ctx) -> Probe:
     c = ctx.sub(index)
-    d = _check_keys(data, ('name', 'vessel', 'at'), c, required=('name', 'vessel', 'at'))
+    d = _check_keys(data, PROBE_KEYS, c, required=PROBE_KEYS)
     at = _number(d, 'at', c, check=_in_range(0.0, 1.0, '', 'give at as a fraction 0..1 of '
                                              'the vessel length'))
     return Probe(_text(d, 'name', c), _text(d, 'vessel', c), at)
@@ -837,10 +654,6 @@ def _check_topology(case: Case, ctx: _Ctx) -> None:
 # Public API
 # ---------------------------------------------------------------------------------------
 
-_TOP_KEYS = ('name', 'description', 'blood', 'solver', 'wall_defaults', 'profile_defaults',
-             'vessels', 'inlets', 'outlets', 'probes')
-
-
 def case_from_dict(data: Any, source: str = '<dict>',
                    base_dir: Optional[str | Path] = None) -> Case:
     """Validate a parsed case mapping and build the frozen :class:`Case`.
@@ -848,7 +661,7 @@ def case_from_dict(data: Any, source: str = '<dict>',
     Parameters
     ----------
     data : mapping
-        The case, with the keys of ``notes/case_format.md`` (SI units).
+        The case, with the keys of ``docs/case-file.md`` (SI units).
     source : str
         File name used in error messages and stored as ``Case.source_path``.
     base_dir : str or Path, optional
@@ -865,7 +678,7 @@ def case_from_dict(data: Any, source: str = '<dict>',
         On the first invalid field; the message names ``source``, the field path and the fix.
     """
     ctx = _Ctx(source)
-    d = _check_keys(data, _TOP_KEYS, ctx, required=('name', 'vessels', 'inlets', 'outlets'))
+    d = _check_keys(data, TOP_KEYS, ctx, required=('name', 'vessels', 'inlets', 'outlets'))
     if base_dir is None:
         base_dir = Path(source).parent if not source.startswith('<') else Path.cwd()
     defaults = {'wall': dict(_mapping(d.get('wall_defaults') or {}, ctx.sub('wall_defaults'))),
@@ -928,66 +741,3 @@ def load_case(path: str | Path) -> Case:
     return case_from_dict(data, str(path), path.parent)
 
 
-def _plain(value: Any) -> Any:
-    """Tuples -> lists and wall layers -> mappings, for YAML output."""
-    if isinstance(value, WallLayer):
-        return {k: _plain(getattr(value, k)) for k in _LAYER_KEYS}
-    if isinstance(value, tuple):
-        return [_plain(x) for x in value]
-    return value
-
-
-def _wall_dict(w: Wall) -> dict:
-    return {'type': w.kind, **{k: _plain(getattr(w, k)) for k in _WALL_KEYS[w.kind]}}
-
-
-def _vessel_dict(v: Vessel) -> dict:
-    d: dict[str, Any] = {'name': v.name, 'source': v.source, 'target': v.target,
-                         'length': v.length}
-    if v.radius_proximal == v.radius_distal:
-        d['radius'] = v.radius_proximal
-    else:
-        d.update(radius_proximal=v.radius_proximal, radius_distal=v.radius_distal)
-    d['elements'] = v.elements
-    d['profile'] = ({'type': v.profile.kind, 'gamma': v.profile.gamma}
-                    if v.profile.kind == 'polynomial' else {'type': v.profile.kind})
-    d['wall'] = _wall_dict(v.wall)
-    if v.model != '1d':
-        d.update(model=v.model, radial_elements=v.radial_elements)
-    return d
-
-
-def _outlet_dict(o: Outlet) -> dict:
-    keys = _OUTLET_KEYS[o.kind][2:]
-    return {'vessel': o.vessel, 'type': o.kind, **{k: getattr(o, k) for k in keys}}
-
-
-def case_to_dict(case: Case) -> dict:
-    """The case as a plain mapping in the case-file format (inverse of ``case_from_dict``)."""
-    return {
-        'name': case.name,
-        'description': case.description,
-        'blood': {'density': case.blood.density, 'viscosity': case.blood.viscosity,
-                  'model': case.blood.model, 'parameters': dict(case.blood.parameters)},
-        'solver': {k: getattr(case.solver, k) for k in _SOLVER_KEYS},
-        'vessels': [_vessel_dict(v) for v in case.vessels],
-        'inlets': [{'vessel': i.vessel, 'type': i.kind, 'period': i.period, 'scale': i.scale,
-                    'table': [[t, q] for t, q in zip(i.t, i.values)]} for i in case.inlets],
-        'outlets': [_outlet_dict(o) for o in case.outlets],
-        'probes': [{'name': p.name, 'vessel': p.vessel, 'at': p.at} for p in case.probes],
-    }
-
-
-def dump_case(case: Case, path: str | Path) -> None:
-    """Write ``case`` to YAML file ``path``; ``load_case(path)`` gives the case back.
-
-    The inlet waveforms are written inline as ``table:``, so the file stands alone.
-    """
-    text = yaml.safe_dump(case_to_dict(case), sort_keys=False, default_flow_style=None,
-                          width=100, allow_unicode=True)
-    Path(path).write_text(text)
-
-
-def without_source(case: Case) -> Case:
-    """``case`` with ``source_path`` cleared, for comparing cases read from different files."""
-    return replace(case, source_path='')

@@ -1,0 +1,34 @@
+"""Case files: the schema, loading and validation, and dump (one module each).
+
+The solver core receives only the frozen dataclasses of :mod:`hemo_ros.case.schema`, never a
+dict. This package imports nothing of the solver; the solver imports it. The file format is
+described in ``docs/case-file.md``.
+"""
+from hemo_ros.case.dump import case_to_dict, dump_case, without_source
+from hemo_ros.case.load import case_from_dict, field_error, load_case, read_yaml
+from hemo_ros.case.schema import (
+    BLOOD_MODEL_NAMES,
+    BLOOD_PARAMETERS,
+    INLET_TYPES,
+    JUNCTION_PRESSURES,
+    OUTLET_TYPES,
+    PROFILE_TYPES,
+    VESSEL_MODELS,
+    WALL_TYPES,
+    Blood,
+    Case,
+    Inlet,
+    Outlet,
+    Probe,
+    Profile,
+    SolverSettings,
+    Vessel,
+    Wall,
+    WallLayer,
+)
+
+__all__ = ['BLOOD_MODEL_NAMES', 'BLOOD_PARAMETERS', 'INLET_TYPES', 'JUNCTION_PRESSURES',
+           'OUTLET_TYPES', 'PROFILE_TYPES', 'VESSEL_MODELS', 'WALL_TYPES', 'Blood', 'Case',
+           'Inlet', 'Outlet', 'Probe', 'Profile', 'SolverSettings', 'Vessel', 'Wall',
+           'WallLayer', 'case_from_dict', 'case_to_dict', 'dump_case', 'field_error',
+           'load_case', 'read_yaml', 'without_source']

@@ -1,0 +1,242 @@
+"""Case schema: the frozen dataclasses a case file becomes, and the names and keys it may use.
+
+Everything here is plain data: the solver imports it, it imports nothing of the solver. The
+names of the models (wall kinds, blood laws and their parameters, outlet and inlet kinds)
+are listed here; the solver's registries (``hemo_ros.solver.models.wall.WALL_MODELS``,
+``hemo_ros.solver.models.blood.BLOOD_MODELS``) implement them, and
+``test/test_architecture.py`` checks that the two agree. All values are SI (m, s, kg, Pa,
+m^3/s). The keys, units, defaults and errors are listed in ``docs/case-file.md``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+
+@dataclass(frozen=True)
+class Blood:
+    """Blood properties: density [kg/m^3], dynamic viscosity [Pa s], rheology model."""
+
+    density: float = 1060.0
+    viscosity: float = 4.0e-3
+    model: str = 'newtonian'
+    # (name, value) pairs of the non-Newtonian law's parameters, SI units; names as in
+    # hemo_ros.solver.models.blood.model_parameters(model), unset ones keep their defaults.
+    parameters: tuple[tuple[str, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A priori axial velocity profile: 'flat', 'parabolic' or 'polynomial' (order gamma)."""
+
+    kind: str = 'polynomial'
+    gamma: float = 9.0
+
+
+@dataclass(frozen=True)
+class WallLayer:
+    """One layer of a layered (media + adventitia) wall, innermost first."""
+
+    thickness: float                # [m]
+    E: float                        # long-term (relaxed) Young's modulus [Pa]
+    poisson: float = 0.5
+    tau_sigma: float = 0.0          # SLS relaxation times [s] (0: elastic)
+    tau_epsilon: float = 0.0
+    prony_moduli: tuple[float, ...] = ()   # Maxwell-element moduli E_n [Pa]
+    prony_rates: tuple[float, ...] = ()    # their relaxation rates beta_n [1/s]
+
+
+@dataclass(frozen=True)
+class Wall:
+    """Tube law of one vessel.
+
+    kind 'linear_elastic': p = p_ref + E h / (R_ref (1 - nu^2)) (sqrt(A/A_ref) - 1), the
+    radius given for the vessel being R_ref, the lumen radius at ``reference_pressure``.
+    Other kinds ('kelvin_voigt', 'sls', 'prony', 'two_layer', 'gent') are documented in
+    hemo_ros.solver.models and use the extra fields below.
+    kind 'olufsen': p = p_ref + 4/3 (k1 exp(k2 R_ref) + k3) (1 - sqrt(A_ref/A))
+    (Olufsen 2000), k1 [Pa], k2 [1/m], k3 [Pa].
+    """
+
+    kind: str = 'linear_elastic'
+    E: float = 0.0                  # Young's modulus [Pa]
+    thickness: float = 0.0          # wall thickness h [m]
+    poisson: float = 0.5            # Poisson ratio [-]
+    reference_pressure: float = 0.0  # pressure at which the radius is given [Pa]
+    k1: float = 0.0
+    k2: float = 0.0
+    k3: float = 0.0
+    wall_viscosity: float = 0.0     # Kelvin-Voigt wall viscosity phi [Pa s]
+    tau_sigma: float = 0.0          # standard linear solid relaxation times [s]
+    tau_epsilon: float = 0.0
+    prony_moduli: tuple[float, ...] = ()   # generalised Maxwell moduli E_n [Pa]
+    prony_rates: tuple[float, ...] = ()    # relaxation rates beta_n [1/s]
+    layers: tuple[WallLayer, ...] = ()     # two-layer wall (media, adventitia)
+    shear_modulus: float = 0.0      # Gent hyperelastic G [Pa]
+    jm: float = 0.0                 # Gent limiting chain extensibility J_m [-]
+
+
+@dataclass(frozen=True)
+class Vessel:
+    """One arterial segment from node ``source`` to node ``target`` (graph node ids)."""
+
+    name: str
+    length: float                   # [m]
+    radius_proximal: float          # lumen radius at z = 0, at the wall reference pressure [m]
+    radius_distal: float            # lumen radius at z = length [m]
+    elements: int                   # number of quadratic 3-node elements
+    source: str
+    target: str
+    wall: Wall
+    profile: Profile = field(default_factory=Profile)
+    model: str = '1d'               # '1d' or 'axisymmetric' (u(r, z) on 9-node elements)
+    radial_elements: int = 8        # axisymmetric model: elements across the radius
+
+
+@dataclass(frozen=True)
+class Inlet:
+    """Prescribed periodic inlet waveform at the ``source`` end of ``vessel``.
+
+    kind 'flow': values are flow rate [m^3/s]; kind 'velocity': cross-section mean
+    velocity [m/s]. ``t`` [s] starts at 0; ``period`` [s] is one cardiac cycle.
+    """
+
+    vessel: str
+    t: tuple[float, ...]
+    values: tuple[float, ...]
+    period: float
+    kind: str = 'flow'
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class Outlet:
+    """Terminal boundary at the ``target`` end of ``vessel``.
+
+    kind 'windkessel3': R1 [Pa s/m^3] in series with (C [m^3/Pa] parallel R2);
+    'resistance': p - venous_pressure = R1 q; 'non_reflecting': no incoming wave;
+    'flow' (built by code, not case files): flow set from outside each step, to couple
+    another model such as an axisymmetric vessel.
+    """
+
+    vessel: str
+    kind: str = 'windkessel3'
+    R1: float = 0.0
+    C: float = 0.0
+    R2: float = 0.0
+    venous_pressure: float = 0.0    # [Pa]
+
+
+@dataclass(frozen=True)
+class Probe:
+    """Named output location: ``at`` is the fraction (0..1) of the vessel length."""
+
+    name: str
+    vessel: str
+    at: float
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Time stepping and Newton settings."""
+
+    dt: float = 1.0e-3              # [s]
+    theta: float = 0.5              # 0.5 = Crank-Nicolson
+    time_scheme: str = 'theta'      # 'theta' (theta rule), 'bdf2' (L-stable) or 'galerkin' (cG(1))
+    cycles: int = 20                # maximum number of cardiac cycles
+    min_cycles: int = 2
+    periodic_tol: float = 1.0e-3    # relative cycle-to-cycle change that ends the run
+    newton_tol: float = 1.0e-6      # scaled residual (update: its square root); ~0.1 Pa
+    max_newton: int = 12
+    junction_pressure: str = 'static'   # 'static' or 'total' (p + rho u^2 / 2)
+    initial_pressure: Optional[float] = None  # [Pa]; None: estimated from the outlets
+    # modified Newton: keep the factorised tangent while it converges
+    reuse_jacobian: bool = True
+
+
+@dataclass(frozen=True)
+class Case:
+    """A complete simulation case."""
+
+    name: str
+    blood: Blood
+    vessels: tuple[Vessel, ...]
+    inlets: tuple[Inlet, ...]
+    outlets: tuple[Outlet, ...]
+    probes: tuple[Probe, ...] = ()
+    solver: SolverSettings = field(default_factory=SolverSettings)
+    description: str = ''
+    source_path: str = ''
+
+
+# ---------------------------------------------------------------------------------------
+# Names and keys of the case file
+# ---------------------------------------------------------------------------------------
+
+PROFILE_TYPES = ('polynomial', 'parabolic', 'flat')
+INLET_TYPES = ('flow', 'velocity')
+OUTLET_TYPES = ('windkessel3', 'resistance', 'non_reflecting')
+JUNCTION_PRESSURES = ('static', 'total')
+
+# Plausible SI ranges: a value outside them is almost always a unit mistake (mm for m,
+# kPa for Pa, cgs for SI), so it is rejected with a hint instead of simulated.
+RADIUS_RANGE = (1.0e-4, 0.05)           # [m]
+LENGTH_MAX = 2.0                        # [m]
+E_RANGE = (1.0e4, 1.0e8)                # [Pa]
+THICKNESS_RANGE = (1.0e-5, 5.0e-3)      # [m]
+DENSITY_RANGE = (900.0, 1200.0)         # [kg/m^3]
+VISCOSITY_RANGE = (1.0e-4, 0.1)         # [Pa s]
+REFERENCE_PRESSURE_RANGE = (-2.0e4, 5.0e4)  # [Pa]
+RESISTANCE_RANGE = (1.0e5, 1.0e13)      # [Pa s/m^3], for non-zero resistances
+COMPLIANCE_RANGE = (1.0e-14, 1.0e-6)    # [m^3/Pa]
+PERIODIC_TOL = 0.01                     # first/last inlet value mismatch, fraction of peak
+TIME_SCHEMES = ('theta', 'bdf2', 'galerkin')
+VESSEL_MODELS = ('1d', 'axisymmetric')
+
+#: Blood laws (``blood.model``) and the names ``blood.parameters`` may set for each [SI];
+#: implemented by ``hemo_ros.solver.models.blood.BLOOD_MODELS``.
+BLOOD_PARAMETERS: dict[str, tuple[str, ...]] = {
+    'newtonian': (),
+    'power_law': ('consistency', 'flow_index', 'shear_rate_min'),
+    'carreau': ('mu_0', 'mu_inf', 'relaxation_time', 'power_index'),
+    'carreau_yasuda': ('mu_0', 'mu_inf', 'relaxation_time', 'power_index', 'yasuda_exponent'),
+    'cross': ('mu_0', 'mu_inf', 'relaxation_time', 'cross_exponent'),
+    'casson': ('plastic_viscosity', 'yield_stress', 'regularisation'),
+}
+BLOOD_MODEL_NAMES = tuple(BLOOD_PARAMETERS)
+
+ELASTIC_KEYS = ('E', 'thickness', 'poisson', 'reference_pressure')
+#: Wall kinds (``wall.type``) and their keys; implemented by the tube laws registered in
+#: ``hemo_ros.solver.models.wall.WALL_MODELS``.
+WALL_KEYS: dict[str, tuple[str, ...]] = {
+    'linear_elastic': ELASTIC_KEYS,
+    'olufsen': ('k1', 'k2', 'k3', 'poisson', 'reference_pressure'),
+    'kelvin_voigt': ELASTIC_KEYS + ('wall_viscosity',),
+    'sls': ELASTIC_KEYS + ('tau_sigma', 'tau_epsilon'),
+    'prony': ELASTIC_KEYS + ('prony_moduli', 'prony_rates'),
+    'two_layer': ('layers', 'reference_pressure'),
+    'gent': ('shear_modulus', 'E', 'jm', 'thickness', 'poisson', 'reference_pressure'),
+}
+WALL_TYPES = tuple(WALL_KEYS)
+LAYER_KEYS = ('thickness', 'E', 'poisson', 'tau_sigma', 'tau_epsilon', 'prony_moduli',
+              'prony_rates')
+#: Defaults of the optional wall keys (the others are required for their kind).
+WALL_DEFAULTS = {'poisson': 0.5, 'reference_pressure': 0.0, 'tau_sigma': 0.0,
+                 'shear_modulus': 0.0,
+                 'tau_epsilon': 0.0, 'prony_moduli': (), 'prony_rates': ()}
+
+SOLVER_KEYS = ('dt', 'theta', 'cycles', 'min_cycles', 'periodic_tol', 'newton_tol',
+               'max_newton', 'junction_pressure', 'initial_pressure', 'reuse_jacobian',
+               'time_scheme')
+VESSEL_KEYS = ('name', 'source', 'target', 'length', 'radius', 'radius_proximal',
+               'radius_distal', 'elements', 'element_length', 'profile', 'wall', 'model',
+               'radial_elements')
+INLET_KEYS = ('vessel', 'type', 'file', 'table', 'period', 'scale')
+OUTLET_KEYS = {
+    'windkessel3': ('vessel', 'type', 'R1', 'C', 'R2', 'venous_pressure'),
+    'resistance': ('vessel', 'type', 'R1', 'venous_pressure'),
+    'non_reflecting': ('vessel', 'type'),
+}
+PROBE_KEYS = ('name', 'vessel', 'at')
+TOP_KEYS = ('name', 'description', 'blood', 'solver', 'wall_defaults', 'profile_defaults',
+            'vessels', 'inlets', 'outlets', 'probes')
