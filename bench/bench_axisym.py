@@ -2,7 +2,7 @@
 
 Simulated seconds per wall-clock second (> 1 is faster than real time) over one beat in the
 periodic regime (after two warm-up beats), on the shipped case
-config/cases/common_carotid.yaml built by hemo_ros.axisym_case.axisym_from_case. The
+config/cases/common_carotid.yaml built by hemo_ros.solver.axisym.case.axisym_from_case. The
 reference resolution is the one that meets the Womersley accuracy of test/test_axisym.py
 (8 radial elements graded 2 toward the wall: profile < 0.5 %, WSS < 1 % for alpha <= 15);
 the carotid's alpha is 3.7. Rows vary the axial elements, the time step, the Newton
@@ -28,8 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 CASE = ROOT / 'config' / 'cases' / 'common_carotid.yaml'
 
-from hemo_ros.axisym_case import axisym_from_case  # noqa: E402
 from hemo_ros.case import load_case  # noqa: E402
+from hemo_ros.solver.axisym.case import axisym_from_case  # noqa: E402
 
 
 def time_axisym(case, n_z, dt, tol, reuse=True, n_r=8):

@@ -6,14 +6,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 from pathlib import Path
 import sys
 from typing import Optional, Sequence
 
-import numpy as np
-
 from hemo_ros.case import Case, Probe, load_case
+from hemo_ros.io.cycles import read_cycle_csv, write_cycle_csv
 from hemo_ros.units import MMHG
 
 
@@ -43,28 +41,6 @@ def with_overrides(case: Case, dt: Optional[float], probes: Sequence[Probe]) -> 
     return dataclasses.replace(case, probes=all_probes, solver=solver)
 
 
-def write_cycle_csv(path: Path, result) -> None:
-    """Write the last beat as CSV, atomically.
-
-    Columns: t, then NAME/p, NAME/q, NAME/A per probe (and with wall stresses NAME/strain,
-    NAME/sigma_tt, NAME/sigma_rr), SI units.
-    """
-    cols = ['t'] + [f'{n}/{k}' for n in result.probe_names for k in result.last.fields]
-    v = result.last.values                                  # (nt, nprobes, 3)
-    data = np.column_stack([result.last.t, v.reshape(v.shape[0], -1)])
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + '.part')
-    np.savetxt(tmp, data, delimiter=',', header=','.join(cols), comments='', fmt='%.10g')
-    os.replace(tmp, path)
-
-
-def read_cycle_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    """Columns and data of a CSV written by ``write_cycle_csv``."""
-    with open(path) as f:
-        header = f.readline().strip().split(',')
-    return header, np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2)
-
-
 def _progress(k: int, n: int, err: tuple[float, float]) -> None:
     print(f'cycle {k} of at most {n}: periodicity change p {err[0]:.2e}, q {err[1]:.2e}',
           file=sys.stderr)
@@ -73,13 +49,12 @@ def _progress(k: int, n: int, err: tuple[float, float]) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a case to a periodic state (or a fixed number of beats) and write the last beat."""
     if args.model == 'axisymmetric':
-        from hemo_ros.axisym_case import cmd_run_axisymmetric
         return cmd_run_axisymmetric(args)
-    from hemo_ros.coupled import make_simulation
+    from hemo_ros.solver.model import build_model
     from hemo_ros.solver.runner import run_periodic
     from hemo_ros.solver.simulation import SolverDivergence
     case = with_overrides(load_case(args.case), args.dt, args.probe)
-    sim = make_simulation(case)
+    sim = build_model(case)
     fixed = args.cycles is not None
     try:
         result = run_periodic(sim, cycles=args.cycles, tol=0.0 if fixed else None,
@@ -150,7 +125,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def _compare_profiles_axisym(case: Case, args: argparse.Namespace) -> int:
     """1D with each assumed profile vs the axisymmetric model of a single vessel."""
-    from hemo_ros.studies_axisym import compare_profiles_with_axisym, plot_profile_comparison
+    from hemo_ros.studies.profiles_axisym import (
+        compare_profiles_with_axisym,
+        plot_profile_comparison,
+    )
     probe = args.probe_name or (case.probes[0].name if case.probes else None)
     if probe is None:
         raise ValueError('compare profiles-axisym: the case has no probe; give --probe-name '
@@ -163,10 +141,61 @@ def _compare_profiles_axisym(case: Case, args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_run_axisymmetric(args: argparse.Namespace) -> int:
+    """`hemo-sim run --model axisymmetric`: run, write the CSV and the profiles (.npz).
+
+    Uses ``args.case``, ``args.dt``, ``args.cycles``, ``args.probe``, ``args.out`` (as
+    ``hemo-sim run``) and ``args.vessel``, ``args.n_r``, ``args.n_z`` when present. The
+    profiles go next to the CSV as ``<out>.profiles.npz`` for ``hemo-sim profiles-plot``.
+    Exit status: 0 done, 2 a step did not converge, 3 not periodic within tolerance.
+    """
+    from hemo_ros.io.cycles import save_cycle, write_axisym_csv
+    from hemo_ros.solver.axisym.case import DEFAULT_N_R, run_case_axisymmetric
+    case = with_overrides(load_case(args.case), args.dt, args.probe)
+    fixed = args.cycles is not None
+    try:
+        cycle = run_case_axisymmetric(
+            case, getattr(args, 'vessel', None), n_r=getattr(args, 'n_r', None) or DEFAULT_N_R,
+            n_z=getattr(args, 'n_z', None), cycles=args.cycles,
+            progress=lambda k, n, e: print(f'cycle {k} of at most {n}: periodicity change p '
+                                           f'{e[0]:.2e}, q {e[1]:.2e}', file=sys.stderr))
+    except RuntimeError as exc:
+        print(f'hemo-sim: axisymmetric step diverged, nothing written: {exc}', file=sys.stderr)
+        return 2
+    state = 'periodic' if cycle.converged else 'NOT periodic within tolerance'
+    print(f'{cycle.cycles} cycles, {state}; mean Newton iterations '
+          f'{cycle.newton_iterations:.2f}', file=sys.stderr)
+    out = Path(args.out or f'{case.name}.csv')
+    write_axisym_csv(out, cycle)
+    npz = out.with_name(out.name + '.profiles.npz')
+    save_cycle(npz, cycle)
+    print(f'wrote {out} and {npz}', file=sys.stderr)
+    return 0 if (cycle.converged or fixed) else 3
+
+
 def cmd_profiles_plot(args: argparse.Namespace) -> int:
-    """Plot the velocity profiles of the axisymmetric model over a beat."""
-    from hemo_ros.axisym_case import cmd_profiles_plot as plot
-    return plot(args)
+    """`hemo-sim profiles-plot SOURCE`: u(r) over a beat as PNG.
+
+    ``args.source`` is a ``.profiles.npz`` written by ``run --model axisymmetric`` (plotted
+    directly) or a case file (run first with ``args.cycles``/``args.dt``/``args.n_r``);
+    ``args.out`` the PNG (default next to the source), ``args.phases`` the instants (8).
+    """
+    from hemo_ros.io.cycles import load_cycle
+    from hemo_ros.plotting import plot_profiles
+    from hemo_ros.solver.axisym.case import DEFAULT_N_R, run_case_axisymmetric
+    src = Path(args.source)
+    if src.suffix == '.npz':
+        cycle = load_cycle(src)
+    else:
+        cycle = run_case_axisymmetric(load_case(src), getattr(args, 'vessel', None),
+                                      n_r=getattr(args, 'n_r', None) or DEFAULT_N_R,
+                                      dt=getattr(args, 'dt', None),
+                                      cycles=getattr(args, 'cycles', None))
+    out = Path(getattr(args, 'out', None) or src.with_name(src.name.split('.')[0] +
+                                                          '_profiles.png'))
+    plot_profiles(cycle, out, phases=getattr(args, 'phases', None) or 8)
+    print(f'wrote {out}', file=sys.stderr)
+    return 0
 
 
 def cmd_export(args: argparse.Namespace) -> int:

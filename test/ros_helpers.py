@@ -188,7 +188,7 @@ class FakeDivergence(RuntimeError):
 
 
 class FakeSimulation:
-    """Tiny test double of the Simulation API for the in-process runner tests.
+    """Tiny test double of the Model protocol (hemo_ros.solver.model) for the runner tests.
 
     One segment whose nodal flow equals the inlet flow and pressure equals 1e4 * flow; the
     inlet is a constant ``q0`` (or the override). ``diverge_at`` lists step indices that raise
@@ -208,6 +208,7 @@ class FakeSimulation:
         self._q = q0
         self.beat_index = 0
         self.restored = 0
+        self.axisymmetric_segments: tuple[str, ...] = ()
 
     def step(self) -> Any:
         from types import SimpleNamespace
@@ -226,6 +227,9 @@ class FakeSimulation:
 
     def probe_values(self) -> dict:
         return {'p': (1e4 * self._q, self._q, 1e-5)}
+
+    def axisymmetric_outputs(self) -> dict:
+        return {}
 
     def save_state(self) -> Any:
         return (self.steps, self.t, self._q)

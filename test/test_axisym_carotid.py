@@ -7,7 +7,7 @@ this inlet lags the 3D FSI waveforms by ~56 ms.
 
 Two runs: the benchmark vessel of hemo_ros.solver.axisym.carotid (6 cycles at 2 ms, 8 graded
 radial elements, the Womersley-accurate resolution of test_axisym.py; ~3 s), and the study of
-hemo_ros.studies_axisym on the shipped case config/cases/common_carotid.yaml (1D flat,
+hemo_ros.studies.profiles_axisym on the shipped case config/cases/common_carotid.yaml (1D flat,
 parabolic, gamma 9 and the axisymmetric model, each run to a periodic state; ~25 s).
 """
 from pathlib import Path
@@ -25,7 +25,7 @@ from hemo_ros.solver.axisym.carotid import (
     run_cycles,
 )
 from hemo_ros.solver.axisym.womersley import WomersleyPressureDriven
-from hemo_ros.studies_axisym import compare_profiles_with_axisym, plot_profile_comparison
+from hemo_ros.studies.profiles_axisym import compare_profiles_with_axisym, plot_profile_comparison
 from hemo_ros.validation import rms_errors
 
 ROOT = Path(__file__).resolve().parents[1]

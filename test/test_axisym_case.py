@@ -1,4 +1,4 @@
-"""Case-file front end of the axisymmetric model (hemo_ros.axisym_case).
+"""Case-file front end of the axisymmetric model (hemo_ros.solver.axisym.case).
 
 Builds from the shipped carotid case and from small programmatic cases; checks the steady
 resistance outlet against Poiseuille, the CSV / npz / PNG outputs against the run itself,
@@ -10,17 +10,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hemo_ros.axisym_case import (
-    axisym_from_case,
-    case_probes,
-    load_cycle,
-    plot_profiles,
-    refine_profile,
-    run_axisym_periodic,
-    run_case_axisymmetric,
-    save_cycle,
-    write_axisym_csv,
-)
 from hemo_ros.case import (
     Blood,
     Case,
@@ -32,7 +21,16 @@ from hemo_ros.case import (
     Wall,
     load_case,
 )
+from hemo_ros.io.cycles import load_cycle, save_cycle, write_axisym_csv
+from hemo_ros.plotting import plot_profiles
 from hemo_ros.solver.axisym import WindkesselOutlet
+from hemo_ros.solver.axisym.case import (
+    axisym_from_case,
+    case_probes,
+    refine_profile,
+    run_axisym_periodic,
+    run_case_axisymmetric,
+)
 
 CAROTID = Path(__file__).resolve().parents[1] / 'config' / 'cases' / 'common_carotid.yaml'
 MU, RHO, R0, L = 4.0e-3, 1060.0, 3.0e-3, 0.05
@@ -158,7 +156,7 @@ def test_bad_cases_raise_value_error():
 def test_cli_command_functions(tmp_path):
     import argparse
 
-    from hemo_ros.axisym_case import cmd_profiles_plot, cmd_run_axisymmetric
+    from hemo_ros.cli import cmd_profiles_plot, cmd_run_axisymmetric
     out = tmp_path / 'cca.csv'
     args = argparse.Namespace(case=str(CAROTID), dt=5e-3, cycles=1, probe=[], out=str(out),
                               vessel=None, n_r=2, n_z=2)

@@ -1,4 +1,4 @@
-"""Axisymmetric vessels inside 1D networks (hemo_ros.coupled).
+"""Axisymmetric vessels inside 1D networks (hemo_ros.solver.coupled).
 
 Figures measured on this machine (``pytest -s`` prints them):
 
@@ -22,9 +22,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hemo_ros.axisym_case import axisym_from_case
 from hemo_ros.case import case_from_dict, load_case
-from hemo_ros.coupled import COUPLING_TOL, CoupledSimulation, make_simulation
+from hemo_ros.solver.axisym.case import axisym_from_case
+from hemo_ros.solver.coupled import COUPLING_TOL, CoupledSimulation
+from hemo_ros.solver.model import build_model as make_simulation
 from hemo_ros.solver.runner import run_periodic
 from hemo_ros.solver.simulation import Simulation, SolverDivergence
 from hemo_ros.validation import rms_errors
@@ -195,7 +196,7 @@ def test_bifurcation_with_axisymmetric_parent_against_3d_reference():
     """Boileau (2015) benchmark 4 with the parent vessel axisymmetric (daughters 1D).
 
     The parent's distal end meets both daughters: its outflow is split between them at
-    equal pressure (module hemo_ros.coupled, step 3). Acceptance as for the 1D model
+    equal pressure (module hemo_ros.solver.coupled, step 3). Acceptance as for the 1D model
     (issue 3): p RMS <= 2 % of the mean, q RMS <= 5 % of the peak, at dt = 2 ms (the 1D
     errors do not change from 1 to 10 ms, bench_networks.py). Figures: module docstring.
     """

@@ -18,9 +18,10 @@ from sensor_msgs.msg import FluidPressure  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.coupled import CoupledSimulation, make_simulation  # noqa: E402
 from hemo_ros.io import messages  # noqa: E402
 from hemo_ros.ros import qos  # noqa: E402
+from hemo_ros.solver.coupled import CoupledSimulation  # noqa: E402
+from hemo_ros.solver.model import build_model as make_simulation  # noqa: E402
 
 from ros_helpers import REPO, Listener, NodeProcess, diagnostics_values  # noqa: E402
 

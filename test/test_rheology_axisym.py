@@ -315,8 +315,8 @@ def test_cli_offers_the_study():
 def test_casson_starts_from_rest_through_the_damped_newton_fallback():
     """An impulsive start with the Casson law stalls the plain iteration (its updates cycle
     at ~1e-2); the damped fallback takes those steps, and the plain one the rest."""
-    from hemo_ros.axisym_case import axisym_from_case
     from hemo_ros.case import load_case
+    from hemo_ros.solver.axisym.case import axisym_from_case
     case = load_case(Path(__file__).resolve().parents[1] / 'config' / 'cases'
                      / 'common_carotid.yaml')
     case = replace(case, blood=replace(case.blood, model='casson'))

@@ -1,7 +1,7 @@
 """hemo_node: the live virtual patient.
 
-Steps a :class:`~hemo_ros.solver.simulation.Simulation` (or, for a case with axisymmetric
-vessels, a :class:`~hemo_ros.coupled.CoupledSimulation`) in its own thread
+Steps the :class:`~hemo_ros.solver.model.Model` of the case (``build_model``: the 1D network,
+or the coupled model for a case with axisymmetric vessels) in its own thread
 (:class:`~hemo_ros.ros.runner.SolverRunner`), publishes every segment's nodal pressure and flow,
 stamped probe pressures, a latched ``network`` description and ``/diagnostics``, takes inlet
 waveforms and streamed inlet flow, and logs everything it publishes or accepts to MCAP.
@@ -167,13 +167,13 @@ class HemoNode(Node):
 
     def _build_simulation(self) -> None:
         from hemo_ros.case import load_case
-        from hemo_ros.coupled import make_simulation
+        from hemo_ros.solver.model import build_model
         from hemo_ros.solver.simulation import SolverDivergence
         self.case_path = resolve_case(self._p('case'))
         case = load_case(self.case_path)
-        self._axi_vessels = [v.name for v in case.vessels if v.model == 'axisymmetric']
         self._probe_vessel = {p.name: p.vessel for p in case.probes}
-        self.sim = make_simulation(case)
+        self.sim = build_model(case)
+        self._axi_vessels = list(self.sim.axisymmetric_segments)
         if self._p('dt') > 0.0:
             self.sim.dt = float(self._p('dt'))
         for name, kind in _SCALES.items():

@@ -1,6 +1,6 @@
-"""The solver thread of hemo_node: paces a Simulation, applies inputs, survives divergence.
+"""The solver thread of hemo_node: paces a Model, applies inputs, survives divergence.
 
-:class:`SolverRunner` owns the :class:`~hemo_ros.solver.simulation.Simulation` and is the only
+:class:`SolverRunner` owns the :class:`~hemo_ros.solver.model.Model` and is the only
 code that touches it once started. Other threads (the ROS executor) hand it commands through
 thread-safe methods; every ``publish_every`` steps it builds a :class:`Frame` and calls the
 ``publish`` callback *from the solver thread*. Publishing there (rather than handing frames to
@@ -81,7 +81,7 @@ class Frame:
     probes: dict[str, tuple[float, float, float]]      # probe -> (p, q, A)
     new_beat: bool = False
     clock: float = 0.0
-    # axisymmetric vessels (CoupledSimulation.axisymmetric_outputs): vessel ->
+    # axisymmetric vessels (Model.axisymmetric_outputs): vessel ->
     # {'z', 'wall_shear_stress' [Pa], 'profiles': {probe: (r [m], u [m/s])}}
     axisymmetric: dict[str, dict[str, Any]] = field(default_factory=dict)
     hoop_stress: dict[str, np.ndarray] = field(default_factory=dict)   # segment -> [Pa]
@@ -110,11 +110,11 @@ class RunnerStats:
 
 
 class SolverRunner:
-    """Run a Simulation in a background thread (see the module docstring).
+    """Run a Model in a background thread (see the module docstring).
 
     Parameters
     ----------
-    sim : Simulation
+    sim : Model
         The simulation; owned by the runner's thread after :meth:`start`.
     config : RunnerConfig
         Pacing and fallback settings.
@@ -268,7 +268,7 @@ class SolverRunner:
             st.newton_last = int(info.newton_iterations)
             st.newton_max = max(st.newton_max, st.newton_last)
             st.newton_total += st.newton_last
-            st.beats = int(getattr(self.sim, 'beat_index', 0))
+            st.beats = int(self.sim.beat_index)
         return bool(info.new_beat)
 
     def _on_new_beat(self) -> None:
@@ -347,7 +347,7 @@ class SolverRunner:
         for name in sim.segment_names:
             p, q, _ = sim.segment_fields(name)
             fields[name] = (p, q)
-        axi = sim.axisymmetric_outputs() if hasattr(sim, 'axisymmetric_outputs') else {}
+        axi = sim.axisymmetric_outputs()
         hoop = ({name: sim.segment_wall_stress(name) for name in sim.segment_names}
                 if self.config.wall_stress else {})
         frame = Frame(t=sim.t, step=self._step, fields=fields, probes=sim.probe_values(),

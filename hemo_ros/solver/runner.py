@@ -6,7 +6,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from hemo_ros.solver.simulation import Simulation
+from hemo_ros.solver.model import Model
 
 PROBE_FIELDS = ('p', 'q', 'A')
 WALL_FIELDS = ('strain', 'sigma_tt', 'sigma_rr')
@@ -71,7 +71,7 @@ def worst_change(new: CycleRecord, old: CycleRecord, names: tuple[str, ...]) -> 
 
 
 
-def _beat(sim: Simulation, names: tuple[str, ...],
+def _beat(sim: Model, names: tuple[str, ...],
           wall: bool = False) -> tuple[CycleRecord, list[int]]:
     """Step through one whole beat; return its probe record and Newton counts."""
     start, period = sim.clocks[0].beat_start, sim.period
@@ -91,7 +91,7 @@ def _beat(sim: Simulation, names: tuple[str, ...],
     return CycleRecord(np.array(t), np.array(vals), period, fields), its
 
 
-def align_step_to_period(sim: Simulation) -> float:
+def align_step_to_period(sim: Model) -> float:
     """Shorten dt so that a beat is a whole number of steps; return the dt used [s].
 
     Beats sampled at alternating step phases differ by the interpolation error of the
@@ -105,7 +105,7 @@ def align_step_to_period(sim: Simulation) -> float:
     return sim.dt
 
 
-def run_periodic(sim: Simulation, cycles: Optional[int] = None, tol: Optional[float] = None,
+def run_periodic(sim: Model, cycles: Optional[int] = None, tol: Optional[float] = None,
                  min_cycles: Optional[int] = None,
                  progress: Optional[Callable[[int, int, tuple[float, float]], None]] = None,
                  wall_stress: bool = False) -> PeriodicResult:

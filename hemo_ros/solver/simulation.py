@@ -515,6 +515,15 @@ class Simulation:
         self.bnd.wk.R1[:], self.bnd.wk.R2[:] = factor * R1, factor * R2
         self.bnd.res.R1[:] = factor * Rr
 
+    @property
+    def axisymmetric_segments(self) -> tuple[str, ...]:
+        """None: every vessel is 1D (:class:`~hemo_ros.solver.model.Model` protocol)."""
+        return ()
+
+    def axisymmetric_outputs(self) -> dict[str, dict[str, Any]]:
+        """Nothing: no axisymmetric vessels (:class:`~hemo_ros.solver.model.Model` protocol)."""
+        return {}
+
 
 def require_positive(name: str, value: float) -> None:
     """Raise ValueError naming ``name`` unless ``value`` is a positive finite number."""

@@ -28,8 +28,9 @@ from typing import Callable, Optional
 import numpy as np
 
 from hemo_ros.case import Case, Probe
+from hemo_ros.solver.model import build_model
 from hemo_ros.solver.runner import run_periodic
-from hemo_ros.solver.simulation import Simulation, SolverDivergence
+from hemo_ros.solver.simulation import SolverDivergence
 from hemo_ros.units import ML, MMHG
 
 MJ = 1.0e-3               # J per mJ
@@ -139,7 +140,7 @@ def select_probes(case: Case, probe: Optional[str]) -> Case:
 
 def run_variant(variant: Variant, cycles: Optional[int] = None) -> VariantRun:
     """Run ``variant`` to a periodic state (``cycles``: exactly that many beats instead)."""
-    sim = Simulation(variant.case)
+    sim = build_model(variant.case)
     try:
         if cycles is None:
             res = run_periodic(sim)

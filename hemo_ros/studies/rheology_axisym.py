@@ -4,7 +4,7 @@ The variants are those of :mod:`.rheology` (Newtonian at the case viscosity as b
 Newtonian at the Cho & Kensey (1991) high-shear viscosity 3.45 mPa s, and the Carreau,
 Carreau-Yasuda, power-law, Casson and Cross laws with the defaults of
 :mod:`hemo_ros.solver.models.blood`), run with one vessel of the case in the axisymmetric
-model (:class:`hemo_ros.coupled.CoupledSimulation`). There the viscosity follows the local
+model (:class:`hemo_ros.solver.coupled.CoupledSimulation`). There the viscosity follows the local
 shear rate gamma_dot = |du/dr| of the computed profile at every quadrature point, inside the
 Newton iteration; the 1D vessels of a network keep the 1D model's effective friction (the
 viscosity at the assumed profile's wall shear rate). The axisymmetric vessel is the only
@@ -42,10 +42,11 @@ from typing import Any, Optional
 
 import numpy as np
 
-from hemo_ros.axisym_case import _atomic_savetxt
 from hemo_ros.case import Case
-from hemo_ros.coupled import CoupledSimulation
+from hemo_ros.io.cycles import atomic_savetxt
 from hemo_ros.solver.axisym import AxisymmetricDivergence
+from hemo_ros.solver.coupled import CoupledSimulation
+from hemo_ros.solver.model import build_model
 from hemo_ros.solver.runner import CycleRecord, align_step_to_period, cycle_change
 from hemo_ros.solver.simulation import SolverDivergence
 from hemo_ros.studies import rheology
@@ -107,7 +108,7 @@ class AxisymRunner:
 
     def __call__(self, variant: Variant, cycles: Optional[int] = None) -> VariantRun:
         """Run ``variant`` to a periodic state (``cycles``: exactly that many beats)."""
-        sim = CoupledSimulation(variant.case, n_r=self.n_r, n_z=self.n_z)
+        sim = build_model(variant.case, n_r=self.n_r, n_z=self.n_z)
         try:
             if variant.name != self.baseline and self._warm is not None:
                 sim.restore_state(self._warm)
@@ -250,7 +251,7 @@ def write_wss_csv(result: StudyResult, series: dict[str, dict[str, np.ndarray]],
         for name, x in by_variant.items():
             cols.append(f'{name}/{probe}/wss')
             data.append(x)
-    _atomic_savetxt(path, np.column_stack(data), cols)
+    atomic_savetxt(path, np.column_stack(data), cols)
 
 
 def plot_wss(result: StudyResult, series: dict[str, dict[str, np.ndarray]],

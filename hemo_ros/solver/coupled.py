@@ -43,13 +43,18 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
-from hemo_ros.axisym_case import DEFAULT_GRADING, DEFAULT_NEWTON_TOL, _outlet, axisym_segment
 from hemo_ros.case import Case, Inlet, Outlet, Vessel
 from hemo_ros.solver.axisym import (
     AxisymmetricVessel,
     FlowInlet,
     PressureBoundary,
     WindkesselOutlet,
+)
+from hemo_ros.solver.axisym.case import (
+    DEFAULT_GRADING,
+    DEFAULT_NEWTON_TOL,
+    axisym_segment,
+    windkessel_outlet,
 )
 from hemo_ros.solver.models.boundary import BeatClock, PeriodicWaveform, validate_waveform
 from hemo_ros.solver.simulation import (
@@ -222,16 +227,6 @@ def reduced_case(case: Case, p0: float) -> tuple[Optional[Case], list[_Interface
                    outlets=tuple(outlets), probes=probes, solver=solver), interfaces
 
 
-def make_simulation(case: Case, **kwargs: Any) -> Simulation | 'CoupledSimulation':
-    """:class:`CoupledSimulation` if ``case`` has an axisymmetric vessel, else Simulation.
-
-    ``kwargs`` go to :class:`CoupledSimulation` (ignored for an all-1D case).
-    """
-    if axisymmetric_names(case):
-        return CoupledSimulation(case, **kwargs)
-    return Simulation(case)
-
-
 def impedance(rho: float, A: np.ndarray, dpdA: np.ndarray) -> np.ndarray:
     """Characteristic impedance Z = rho c / A = sqrt(rho dp/dA / A) [Pa s/m^3].
 
@@ -296,7 +291,7 @@ class CoupledSimulation:
         names = axisymmetric_names(case)
         if not names:
             raise ValueError(f"case '{case.name}' has no vessel with model: axisymmetric; use "
-                             'Simulation (or make_simulation, which chooses)')
+                             'Simulation (or hemo_ros.solver.build_model, which chooses)')
         require_positive('tol', tol)
         if max_iterations < 1:
             raise ValueError('`max_iterations` must be at least 1')
@@ -354,7 +349,7 @@ class CoupledSimulation:
                 return factor * self.axi_clocks[name].value(t)
             inlet = FlowInlet(flow, profile, spec.period)
         outlet = (PressureBoundary(ends[False].pressure) if False in ends
-                  else _outlet(self.case, vessel))
+                  else windkessel_outlet(self.case, vessel))
         return axisym_segment(self.case, name, inlet, outlet, p0, n_r=n_r, n_z=n_z,
                               grading=DEFAULT_GRADING, newton_tol=newton_tol)
 
@@ -511,7 +506,7 @@ class CoupledSimulation:
             f = self._pending_resistance
             for name, o in self._base_outlets.items():
                 if isinstance(o, WindkesselOutlet):
-                    self.axi[name].set_outlet(WindkesselOutlet(f * o.R1, o.C, f * o.R2,
+                    self.axi[name].setwindkessel_outlet(WindkesselOutlet(f * o.R1, o.C, f * o.R2,
                                                                o.venous_pressure))
             self._pending_resistance = None
         sim = self.sim1d
@@ -577,6 +572,11 @@ class CoupledSimulation:
             else:
                 out[name] = one_d[name]
         return out
+
+    @property
+    def axisymmetric_segments(self) -> tuple[str, ...]:
+        """Names of the axisymmetric vessels, in case order."""
+        return tuple(self.axi)
 
     def axisymmetric_outputs(self) -> dict[str, dict[str, Any]]:
         """Wall shear stress and velocity profiles of every axisymmetric vessel.

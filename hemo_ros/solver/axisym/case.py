@@ -6,20 +6,17 @@ one vessel of a hemo_ros :class:`~hemo_ros.case.Case` (blood law, wall law throu
 the Windkessel or resistance outlet). :func:`run_axisym_periodic` steps it beat after beat
 until the cycle-to-cycle change is below a tolerance and returns the last beat
 (:class:`AxisymCycle`: p, q, R and wall shear stress along z, velocity profiles u(r) at the
-probes). :func:`write_axisym_csv` writes the same columns as ``hemo-sim run`` (t, NAME/p,
-NAME/q, NAME/A) plus NAME/wss; :func:`plot_profiles` draws u(r) over a cycle.
+probes). :mod:`hemo_ros.io.cycles` writes it (the columns of ``hemo-sim run`` plus
+NAME/wss, and an .npz of the profiles) and :func:`hemo_ros.plotting.plot_profiles` draws u(r).
 
 Here the model runs a single vessel with its own inlet and outlet; :func:`axisym_segment`
-builds one with caller-given boundaries, which :mod:`hemo_ros.coupled` uses to place an
+builds one with caller-given boundaries, which :mod:`hemo_ros.solver.coupled` uses to place an
 axisymmetric segment inside a 1D network.
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
-import os
-from pathlib import Path
-from typing import Callable, Optional, Sequence
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -79,7 +76,8 @@ def _inlet_flow(case: Case, vessel: Vessel) -> tuple[Callable[[float], float], f
     return flow, float(inlet.period)
 
 
-def _outlet(case: Case, vessel: Vessel) -> WindkesselOutlet:
+def windkessel_outlet(case: Case, vessel: Vessel) -> WindkesselOutlet:
+    """The axisymmetric outlet of ``vessel``: its case outlet as a Windkessel (C = 0 for R)."""
     outlets = [o for o in case.outlets if o.vessel == vessel.name]
     if len(outlets) != 1:
         raise ValueError(f"vessel '{vessel.name}' of case '{case.name}' needs exactly one outlet "
@@ -138,7 +136,7 @@ def axisym_from_case(case: Case, vessel_name: Optional[str] = None, n_r: int = D
     """
     vessel = _vessel(case, vessel_name)
     flow, period = _inlet_flow(case, vessel)
-    outlet = _outlet(case, vessel)
+    outlet = windkessel_outlet(case, vessel)
     p0 = case.solver.initial_pressure
     if p0 is None:
         q_mean = float(np.mean([flow(t) for t in np.linspace(0.0, period, 512, endpoint=False)]))
@@ -154,7 +152,7 @@ def axisym_segment(case: Case, vessel_name: str, inlet: FlowInlet | PressureBoun
                    newton_tol: float = DEFAULT_NEWTON_TOL) -> AxisymmetricVessel:
     """Axisymmetric model of vessel ``vessel_name`` with boundary conditions given by the caller.
 
-    Used by :mod:`hemo_ros.coupled` for a vessel inside a 1D network, where one or both ends
+    Used by :mod:`hemo_ros.solver.coupled` for a vessel inside a 1D network, where one or both ends
     carry a :class:`PressureBoundary` set by the network.
 
     Parameters
@@ -342,47 +340,6 @@ def run_case_axisymmetric(case: Case, vessel_name: Optional[str] = None, n_r: in
                                progress=progress)
 
 
-# ---------------------------------------------------------------------------- output
-def _atomic_savetxt(path: Path, data: np.ndarray, cols: Sequence[str]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + '.part')
-    np.savetxt(tmp, data, delimiter=',', header=','.join(cols), comments='', fmt='%.10g')
-    os.replace(tmp, path)
-
-
-def write_axisym_csv(path: Path | str, cycle: AxisymCycle) -> None:
-    """Write the last beat: t, then NAME/p, NAME/q, NAME/A, NAME/wss per probe (SI)."""
-    cols, blocks = ['t'], [cycle.t]
-    for name in cycle.probe_names:
-        s = cycle.at_probe(name)
-        cols += [f'{name}/{k}' for k in ('p', 'q', 'A', 'wss')]
-        blocks += [s['p'], s['q'], s['A'], s['wss']]
-    _atomic_savetxt(Path(path), np.column_stack(blocks), cols)
-
-
-def save_cycle(path: Path | str, cycle: AxisymCycle) -> None:
-    """Save every field of ``cycle`` to a NumPy .npz file (for ``plot_profiles`` later)."""
-    d = dataclasses.asdict(cycle)
-    d['probe_names'] = np.array(cycle.probe_names)
-    d['errors'] = np.array(cycle.errors, dtype=float).reshape(-1, 2)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, 'wb') as f:
-        np.savez(f, **d)
-
-
-def load_cycle(path: Path | str) -> AxisymCycle:
-    """Read a cycle written by :func:`save_cycle`."""
-    with np.load(path) as f:
-        d = {k: f[k] for k in f.files}
-    d['probe_names'] = tuple(str(n) for n in d['probe_names'])
-    d['errors'] = [tuple(e) for e in d['errors']]
-    for k in ('period', 'newton_iterations'):
-        d[k] = float(d[k])
-    d['cycles'], d['converged'] = int(d['cycles']), bool(d['converged'])
-    return AxisymCycle(**d)
-
-
 def refine_profile(eta: np.ndarray, u: np.ndarray, per_element: int = 8
                    ) -> tuple[np.ndarray, np.ndarray]:
     """Evaluate the quadratic-element profile between its nodes (for smooth plots).
@@ -401,97 +358,3 @@ def refine_profile(eta: np.ndarray, u: np.ndarray, per_element: int = 8
     idx = 2 * np.arange((eta.size - 1) // 2)[:, None] + np.arange(3)[None, :]
     fine_eta = np.append((eta[idx] @ L).ravel(), eta[-1])
     return fine_eta, np.append((u[idx] @ L).ravel(), u[-1])
-
-
-def plot_profiles(cycle: AxisymCycle, out: Path | str, phases: int = 8,
-                  probes: Optional[Sequence[str]] = None) -> Path:
-    """PNG of the velocity profiles u(r) at ``phases`` instants of the beat, per probe.
-
-    Top row: u [cm/s] against r [mm] (mirrored about the axis) at each probe; bottom row:
-    the probe's flow [ml/s] over the beat with the plotted instants marked.
-    """
-    from hemo_ros.plotting import plt, save_figure
-    names = list(cycle.probe_names if probes is None else probes)
-    if phases < 1:
-        raise ValueError('phases must be >= 1')
-    idx = np.round(np.arange(phases) * cycle.t.size / phases).astype(int)
-    colors = plt.cm.viridis(np.linspace(0.0, 1.0, phases))
-    fig, axes = plt.subplots(2, len(names), figsize=(4.2 * len(names), 6.5), squeeze=False,
-                             gridspec_kw={'height_ratios': [2.2, 1]})
-    for j, name in enumerate(names):
-        k, s = cycle.probe_names.index(name), cycle.at_probe(name)
-        ax, axq = axes[0, j], axes[1, j]
-        for c, i in zip(colors, idx):
-            eta, u = refine_profile(cycle.eta, cycle.u[i, k])
-            r, u = eta * s['R'][i] * 1e3, u * 100.0
-            ax.plot(np.concatenate([u[::-1], u]), np.concatenate([-r[::-1], r]), color=c,
-                    label=f't = {cycle.t[i]:.2f} s')
-        ax.axvline(0.0, color='0.6', lw=0.6)
-        ax.set_xlabel('axial velocity u [cm/s]')
-        ax.set_ylabel('r [mm]')
-        ax.set_title(f'{name} (z = {100 * cycle.probe_z[k]:.1f} cm)')
-        axq.plot(cycle.t, s['q'] * 1e6, color='k', lw=1.0)
-        axq.scatter(cycle.t[idx], s['q'][idx] * 1e6, c=colors, zorder=3)
-        axq.set_xlabel('time in beat [s]')
-        axq.set_ylabel('flow [ml/s]')
-    axes[0, -1].legend(fontsize='x-small', loc='best')
-    return save_figure(fig, out, dpi=120)
-
-
-def cmd_run_axisymmetric(args) -> int:
-    """`hemo-sim run --model axisymmetric`: run, write the CSV and the profiles (.npz).
-
-    Uses ``args.case``, ``args.dt``, ``args.cycles``, ``args.probe``, ``args.out`` (as
-    ``hemo-sim run``) and ``args.vessel``, ``args.n_r``, ``args.n_z`` when present. The
-    profiles go next to the CSV as ``<out>.profiles.npz`` for ``hemo-sim profiles-plot``.
-    Exit status: 0 done, 2 a step did not converge, 3 not periodic within tolerance.
-    """
-    import sys
-
-    from hemo_ros.case import load_case
-    from hemo_ros.cli import with_overrides
-    case = with_overrides(load_case(args.case), args.dt, args.probe)
-    fixed = args.cycles is not None
-    try:
-        cycle = run_case_axisymmetric(
-            case, getattr(args, 'vessel', None), n_r=getattr(args, 'n_r', None) or DEFAULT_N_R,
-            n_z=getattr(args, 'n_z', None), cycles=args.cycles,
-            progress=lambda k, n, e: print(f'cycle {k} of at most {n}: periodicity change p '
-                                           f'{e[0]:.2e}, q {e[1]:.2e}', file=sys.stderr))
-    except RuntimeError as exc:
-        print(f'hemo-sim: axisymmetric step diverged, nothing written: {exc}', file=sys.stderr)
-        return 2
-    state = 'periodic' if cycle.converged else 'NOT periodic within tolerance'
-    print(f'{cycle.cycles} cycles, {state}; mean Newton iterations '
-          f'{cycle.newton_iterations:.2f}', file=sys.stderr)
-    out = Path(args.out or f'{case.name}.csv')
-    write_axisym_csv(out, cycle)
-    npz = out.with_name(out.name + '.profiles.npz')
-    save_cycle(npz, cycle)
-    print(f'wrote {out} and {npz}', file=sys.stderr)
-    return 0 if (cycle.converged or fixed) else 3
-
-
-def cmd_profiles_plot(args) -> int:
-    """`hemo-sim profiles-plot SOURCE`: u(r) over a beat as PNG.
-
-    ``args.source`` is a ``.profiles.npz`` written by ``run --model axisymmetric`` (plotted
-    directly) or a case file (run first with ``args.cycles``/``args.dt``/``args.n_r``);
-    ``args.out`` the PNG (default next to the source), ``args.phases`` the instants (8).
-    """
-    import sys
-
-    from hemo_ros.case import load_case
-    src = Path(args.source)
-    if src.suffix == '.npz':
-        cycle = load_cycle(src)
-    else:
-        cycle = run_case_axisymmetric(load_case(src), getattr(args, 'vessel', None),
-                                      n_r=getattr(args, 'n_r', None) or DEFAULT_N_R,
-                                      dt=getattr(args, 'dt', None),
-                                      cycles=getattr(args, 'cycles', None))
-    out = Path(getattr(args, 'out', None) or src.with_name(src.name.split('.')[0] +
-                                                          '_profiles.png'))
-    plot_profiles(cycle, out, phases=getattr(args, 'phases', None) or 8)
-    print(f'wrote {out}', file=sys.stderr)
-    return 0

@@ -1,0 +1,76 @@
+"""Result files of one beat: the CSV of ``hemo-sim run`` and the axisymmetric profiles (.npz).
+
+No ROS needed. The CSV columns are t, then NAME/p, NAME/q, NAME/A per probe (SI units),
+plus NAME/strain, NAME/sigma_tt, NAME/sigma_rr with wall stresses and NAME/wss for the
+axisymmetric model.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from hemo_ros.solver.axisym.case import AxisymCycle
+
+
+def atomic_savetxt(path: Path, data: np.ndarray, cols: Sequence[str]) -> None:
+    """Write ``data`` as CSV with header ``cols`` via a .part file renamed into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + '.part')
+    np.savetxt(tmp, data, delimiter=',', header=','.join(cols), comments='', fmt='%.10g')
+    os.replace(tmp, path)
+
+
+def write_axisym_csv(path: Path | str, cycle: AxisymCycle) -> None:
+    """Write the last beat: t, then NAME/p, NAME/q, NAME/A, NAME/wss per probe (SI)."""
+    cols, blocks = ['t'], [cycle.t]
+    for name in cycle.probe_names:
+        s = cycle.at_probe(name)
+        cols += [f'{name}/{k}' for k in ('p', 'q', 'A', 'wss')]
+        blocks += [s['p'], s['q'], s['A'], s['wss']]
+    atomic_savetxt(Path(path), np.column_stack(blocks), cols)
+
+
+def save_cycle(path: Path | str, cycle: AxisymCycle) -> None:
+    """Save every field of ``cycle`` to a NumPy .npz file (for ``plot_profiles`` later)."""
+    d = dataclasses.asdict(cycle)
+    d['probe_names'] = np.array(cycle.probe_names)
+    d['errors'] = np.array(cycle.errors, dtype=float).reshape(-1, 2)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, 'wb') as f:
+        np.savez(f, **d)
+
+
+def load_cycle(path: Path | str) -> AxisymCycle:
+    """Read a cycle written by :func:`save_cycle`."""
+    with np.load(path) as f:
+        d = {k: f[k] for k in f.files}
+    d['probe_names'] = tuple(str(n) for n in d['probe_names'])
+    d['errors'] = [tuple(e) for e in d['errors']]
+    for k in ('period', 'newton_iterations'):
+        d[k] = float(d[k])
+    d['cycles'], d['converged'] = int(d['cycles']), bool(d['converged'])
+    return AxisymCycle(**d)
+
+
+def write_cycle_csv(path: Path, result) -> None:
+    """Write the last beat as CSV, atomically.
+
+    Columns: t, then NAME/p, NAME/q, NAME/A per probe (and with wall stresses NAME/strain,
+    NAME/sigma_tt, NAME/sigma_rr), SI units.
+    """
+    cols = ['t'] + [f'{n}/{k}' for n in result.probe_names for k in result.last.fields]
+    v = result.last.values                                  # (nt, nprobes, 3)
+    data = np.column_stack([result.last.t, v.reshape(v.shape[0], -1)])
+    atomic_savetxt(Path(path), data, cols)
+
+
+def read_cycle_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    """Columns and data of a CSV written by ``write_cycle_csv``."""
+    with open(path) as f:
+        header = f.readline().strip().split(',')
+    return header, np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2)
