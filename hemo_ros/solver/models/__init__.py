@@ -2,4 +2,7 @@
 
 Each model is a small class that takes and returns arrays; a case file's ``type:`` key selects
 the class through a plain dict in the model's module. Models never log or read files.
+Importing this package completes ``wall.WALL_MODELS``: the viscoelastic, layered and
+hyperelastic modules register their tube laws there when imported.
 """
+from hemo_ros.solver.models import hyperelastic, layered, viscoelastic  # noqa: F401

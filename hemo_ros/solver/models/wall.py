@@ -135,6 +135,5 @@ WALL_MODELS: dict[str, type[TubeLaw]] = {
 }
 
 # Issue-5 walls ('kelvin_voigt', 'sls', 'prony', 'two_layer', 'gent') subclass TubeLaw in their
-# own modules and add themselves to WALL_MODELS there. Importing them here, after TubeLaw and
-# the dict exist, completes the registry whichever module is imported first.
-from hemo_ros.solver.models import hyperelastic, layered, viscoelastic  # noqa: E402,F401,I001
+# own modules and add themselves to WALL_MODELS there; hemo_ros/solver/models/__init__.py
+# imports them, so the registry is complete whichever model module is imported first.

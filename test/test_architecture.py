@@ -1,0 +1,172 @@
+"""Layout rules of hemo_ros, checked on its import graph (ast over the source, no imports run).
+
+- no import cycle between the modules of hemo_ros (module-level and function-level imports
+  alike; ``if TYPE_CHECKING:`` imports are not counted: they never run);
+- the solver (hemo_ros.solver.*) imports nothing of ros/, io/, cli, studies/, importers/ or
+  plotting, and never rclpy;
+- the case package (hemo_ros.case.*) imports nothing of the solver;
+- no private (underscore) name is imported from another module;
+- the model names the case schema lists are the ones the solver implements.
+"""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1] / 'hemo_ros'
+SOLVER_MAY_NOT_IMPORT = ('hemo_ros.ros', 'hemo_ros.io', 'hemo_ros.cli', 'hemo_ros.studies',
+                         'hemo_ros.importers', 'hemo_ros.plotting', 'rclpy')
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT.parent).with_suffix('').parts)
+    if parts[-1] == '__init__':
+        parts.pop()
+    return '.'.join(parts)
+
+
+MODULES = {_module_name(p): p for p in sorted(ROOT.rglob('*.py'))}
+
+
+def _is_type_checking(node: ast.If) -> bool:
+    test = node.test
+    return (isinstance(test, ast.Name) and test.id == 'TYPE_CHECKING') or (
+        isinstance(test, ast.Attribute) and test.attr == 'TYPE_CHECKING')
+
+
+def _imports(tree: ast.AST):
+    """Import nodes of ``tree``, skipping ``if TYPE_CHECKING:`` blocks."""
+    todo = [tree]
+    while todo:
+        node = todo.pop()
+        if isinstance(node, ast.If) and _is_type_checking(node):
+            todo.extend(node.orelse)
+            continue
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            yield node
+        todo.extend(ast.iter_child_nodes(node))
+
+
+def _edges(name: str) -> list[tuple[str, str, int]]:
+    """(imported module, imported name or '', line) of every import in module ``name``."""
+    path = MODULES[name]
+    out = []
+    for node in _imports(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            out += [(a.name, '', node.lineno) for a in node.names]
+            continue
+        base = node.module or ''
+        if node.level:
+            package = name if path.name == '__init__.py' else name.rpartition('.')[0]
+            for _ in range(node.level - 1):
+                package = package.rpartition('.')[0]
+            base = f'{package}.{base}' if base else package
+        for a in node.names:
+            sub = f'{base}.{a.name}'
+            out.append((sub, '', node.lineno) if sub in MODULES else
+                       (base, a.name, node.lineno))
+    return out
+
+
+EDGES = {name: _edges(name) for name in MODULES}
+
+
+def _graph() -> dict[str, set[str]]:
+    return {name: {m for m, _, _ in edges if m in MODULES and m != name}
+            for name, edges in EDGES.items()}
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def _within(module: str, package: str) -> bool:
+    return module == package or module.startswith(package + '.')
+
+
+def test_the_graph_sees_every_module():
+    assert {'hemo_ros.case.schema', 'hemo_ros.solver.model', 'hemo_ros.solver.coupled',
+            'hemo_ros.solver.axisym.case', 'hemo_ros.ros.node', 'hemo_ros.cli'} <= set(MODULES)
+    assert 'hemo_ros.case.schema' in _graph()['hemo_ros.case.load']
+
+
+def test_no_import_cycles():
+    assert _cycles(_graph()) == []
+
+
+def test_cycle_finder_finds_a_cycle():
+    assert _cycles({'a': {'b'}, 'b': {'c'}, 'c': {'a'}, 'd': {'a'}}) == [['a', 'b', 'c']]
+
+
+@pytest.mark.parametrize('package, forbidden', [
+    ('hemo_ros.solver', SOLVER_MAY_NOT_IMPORT),
+    ('hemo_ros.case', ('hemo_ros.solver', 'hemo_ros.ros', 'hemo_ros.io', 'hemo_ros.cli',
+                       'hemo_ros.studies', 'hemo_ros.importers')),
+])
+def test_forbidden_imports(package, forbidden):
+    bad = [f'{name}:{line} imports {target}'
+           for name, edges in EDGES.items() if _within(name, package)
+           for target, _, line in edges if any(_within(target, f) for f in forbidden)]
+    assert bad == []
+
+
+def test_no_private_names_across_modules():
+    bad = [f'{name}:{line} imports {imported} from {target}'
+           for name, edges in EDGES.items()
+           for target, imported, line in edges
+           if _within(target, 'hemo_ros') and target != name
+           and (imported.startswith('_') or target.rpartition('.')[2].startswith('_')
+                and not target.endswith('__init__'))]
+    assert bad == []
+
+
+def test_schema_names_match_the_solver_registries():
+    from hemo_ros.case import BLOOD_PARAMETERS, WALL_TYPES
+    from hemo_ros.solver.models.blood import BLOOD_MODELS, model_parameters
+    from hemo_ros.solver.models.wall import WALL_MODELS
+    assert set(WALL_TYPES) == set(WALL_MODELS)
+    assert list(BLOOD_PARAMETERS) == list(BLOOD_MODELS)
+    assert {m: model_parameters(m) for m in BLOOD_MODELS} == BLOOD_PARAMETERS
+
+
+def test_both_models_keep_the_model_protocol():
+    from hemo_ros.solver.coupled import CoupledSimulation
+    from hemo_ros.solver.model import Model
+    from hemo_ros.solver.simulation import Simulation
+    members = {n for n in vars(Model) if not n.startswith('_')} | set(Model.__annotations__)
+    for cls in (Simulation, CoupledSimulation):
+        missing = sorted(n for n in members - {'t'} if not hasattr(cls, n))
+        assert missing == [], cls.__name__
