@@ -9,7 +9,7 @@ PIP    := $(PY) -m pip --disable-pip-version-check --no-input
 STAMP  := $(VENV)/.installed.stamp
 DEPS   := requirements.txt constraints.txt setup.py setup.cfg package.xml
 
-.PHONY: venv test run sim bench constraints clean distclean
+.PHONY: venv test run sim bench docs docs-tables constraints clean distclean
 
 venv: $(STAMP)
 
@@ -42,8 +42,26 @@ sim: venv
 bench: venv
 	@set -e; for f in bench/*.py; do \
 	    [ -e "$$f" ] || { echo "no bench/*.py yet"; break; }; \
+	    [ "$$f" = bench/tables.py ] && continue; \
 	    echo "== $$f"; $(PY) "$$f"; \
 	done
+
+# The case-file reference (from the schema and the validator) and the README's first-run figure.
+docs: venv
+	$(PY) -m hemo_ros.docs docs/case-file.md
+	mkdir -p results
+	$(VENV)/bin/hemo-sim run config/cases/common_carotid.yaml --out results/common_carotid.csv
+	$(VENV)/bin/hemo-sim plot results/common_carotid.csv -o docs/first_run.png
+
+# The measured tables of docs/: each script rewrites its own section (several minutes).
+docs-tables: venv
+	$(PY) bench/validation.py --coupled --markdown docs/validation.md
+	$(PY) bench/studies.py --markdown docs/studies.md
+	$(PY) bench/bench_1d.py --markdown docs/benchmarks.md
+	$(PY) bench/bench_networks.py --dt 5e-3 1e-2 --markdown docs/benchmarks.md
+	$(PY) bench/bench_walls.py --markdown docs/benchmarks.md
+	$(PY) bench/bench_axisym.py --markdown docs/benchmarks.md
+	$(PY) bench/bench_node.py --seconds 8 --markdown docs/benchmarks.md
 
 # Re-pin every installed distribution after a change to requirements.txt: installs the new
 # pins without the old constraints, then rewrites constraints.txt from what is installed.

@@ -6,8 +6,9 @@ upper thoracic aorta at the resolutions the validation tests use, for Crank-Nico
 shear-thinning step relative to a Newtonian one (issue 7's 1.5x budget), and where the
 time of a step goes.
 
-    OMP_NUM_THREADS=1 .venv/bin/python bench/bench_1d.py
+    OMP_NUM_THREADS=1 .venv/bin/python bench/bench_1d.py [--markdown docs/benchmarks.md]
 """
+import argparse
 import cProfile
 import dataclasses
 import os
@@ -84,17 +85,32 @@ def profile(sim, steps=300):
 
 
 def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--markdown', help='write the tables into this page (docs/benchmarks.md)')
+    args = ap.parse_args()
     print('case                    scheme        dt     RTF   Newton/step  factorisations/step')
+    rows, blood = [], []
     for name in ('common_carotid', 'upper_thoracic_aorta'):
         for dt, scheme in ((1e-3, 'theta'), (5e-3, 'bdf2')):
             rtf, its, facts, sim = measure(variant(name, dt, scheme))
             print(f'{name:23s} {scheme:6s} {dt * 1e3:6.1f} ms {rtf:6.2f} {its:9.2f} '
                   f'{facts:14.3f}')
+            rows.append((name, scheme, f'{dt * 1e3:g} ms', sim.mesh.nnodes, f'{rtf:.2f}',
+                         f'{its:.2f}', f'{facts:.3f}'))
     print('\nshear-thinning step cost relative to Newtonian (carotid, 1 ms, CN):')
     base = measure(variant('common_carotid', 1e-3, 'theta'))[0]
     for model in ('power_law', 'carreau', 'carreau_yasuda', 'cross', 'casson'):
         rtf = measure(variant('common_carotid', 1e-3, 'theta', model))[0]
         print(f'  {model:15s} {base / rtf:5.2f} x')
+        blood.append((model, f'{base / rtf:.2f}'))
+    if args.markdown:
+        from tables import write_section
+        write_section(args.markdown, 'bench_1d', 'Single vessels, 1D model',
+                      'bench/bench_1d.py', ('case', 'scheme', 'dt', 'nodes',
+                                            'real-time factor', 'Newton/step', 'LU/step'), rows)
+        write_section(args.markdown, 'bench_1d_blood', 'Shear-thinning blood, 1D model',
+                      'bench/bench_1d.py', ('law (common carotid, CN 1 ms)',
+                                            'step cost / Newtonian'), blood)
     _, _, _, sim = measure(variant('common_carotid', 1e-3, 'theta'), repeats=1)
     profile(sim)
 

@@ -92,6 +92,11 @@ def time_1d(case, dt):
 
 
 def main():
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--markdown', help='write the table into this page (docs/benchmarks.md)')
+    args = ap.parse_args()
+    table = []
     case = load_case(CASE)
     print('axisymmetric common carotid (shipped case), n_r = 8 graded 2, Crank-Nicolson')
     print(f'{"n_z":>4} {"dt [s]":>7} {"tol":>6} {"Newton":>9} {"unknowns":>8} '
@@ -104,6 +109,9 @@ def main():
         rtf_ref = rtf if rtf_ref is None else rtf_ref
         print(f'{n_z:>4} {dt:>7.0e} {tol:>6.0e} {"modified" if reuse else "full":>9} {n:>8d} '
               f'{its:>8.2f} {lus:>8.3f} {rtf:>16.2f}')
+        table.append((f'8 x {n_z}', f'{1e3 * dt:g} ms', f'{tol:.0e}',
+                      'modified' if reuse else 'full', n, f'{its:.2f}', f'{lus:.3f}',
+                      f'{rtf:.2f}'))
     print('one tangent of the n_z = 8 model [ms] / factor fill:')
     for k, val in time_factorisations(case).items():
         print(f'  {k:>28}: {val:.3f}' if isinstance(val, float) else f'  {k:>28}: {val}')
@@ -111,6 +119,12 @@ def main():
         rtf1 = time_1d(case, dt)
         print(f'1D model, same case, dt = {dt:g} s: real-time factor {rtf1:.2f}; axisymmetric '
               f'(n_z = 8, dt = 2 ms, tol 1e-6) / 1D speed ratio {rtf_ref / rtf1:.2f}')
+    if args.markdown:
+        from tables import write_section
+        write_section(args.markdown, 'bench_axisym', 'Common carotid, axisymmetric model',
+                      'bench/bench_axisym.py', ('elements (r x z)', 'dt', 'Newton tol',
+                                                'Newton', 'unknowns', 'Newton/step',
+                                                'LU/step', 'real-time factor'), table)
 
 
 if __name__ == '__main__':

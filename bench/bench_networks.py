@@ -282,6 +282,7 @@ def main() -> None:
                     help='time the periodic beat this many times (fastest is reported)')
     ap.add_argument('--scheme', choices=('theta', 'bdf2'), default='bdf2',
                     help='time scheme (default bdf2, the live default)')
+    ap.add_argument('--markdown', help='write the summary into this page (docs/benchmarks.md)')
     args = ap.parse_args()
     global SCHEME
     SCHEME = args.scheme
@@ -320,6 +321,13 @@ def main() -> None:
     for label, dt, rtf, newton, acc in summary:
         print(f'   {label:36s} dt {1e3 * dt:3g} ms  RTF {rtf:7.2f}  Newton {newton:4.2f}  {acc}')
     print('   goals: ADAN56 >= 1x real time, aortic bifurcation >= 20x')
+    if args.markdown:
+        from tables import write_section
+        write_section(args.markdown, 'bench_networks', f'Networks, 1D model ({SCHEME})',
+                      'bench/bench_networks.py --dt ' + ' '.join(f'{d:g}' for d in args.dt),
+                      ('case', 'dt', 'real-time factor', 'Newton/step', 'accuracy'),
+                      [(label, f'{1e3 * dt:g} ms', f'{rtf:.2f}', f'{newton:.2f}', acc)
+                       for label, dt, rtf, newton, acc in summary])
 
 
 if __name__ == '__main__':

@@ -104,6 +104,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--case', default='', help='case file (default: the shipped default)')
     parser.add_argument('--seconds', type=float, default=10.0, help='measuring time [s]')
+    parser.add_argument('--markdown', help='write the table into this page (docs/benchmarks.md)')
     args = parser.parse_args()
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -133,6 +134,23 @@ def main():
               f'max {1e3 * ok.max():.1f} ms, missed {int(np.sum(~np.isfinite(lat)))}')
     else:
         print('inlet/flow -> output latency: no output reflected the input within 2 s')
+    if args.markdown:
+        from tables import write_section
+        latency = (f'median {1e3 * np.median(ok):.1f} ms, p90 {1e3 * np.percentile(ok, 90):.1f} '
+                   f'ms, max {1e3 * ok.max():.1f} ms' if ok.size else 'no output within 2 s')
+        rows = [('case', f'{case_path.name}, {len(sim.segment_names)} segments, dt {sim.dt:g} s'),
+                ('offline solver, compute per simulated s', f'{per_sim_s:.3f} s'),
+                ('node, compute per simulated s', f"{float(diag['compute_s_per_sim_s']):.3f} s"),
+                ('node, real-time factor', f"{float(diag['real_time_factor']):.3f}"),
+                ('steps after their deadline', f"{diag['step_overruns']} of {diag['steps']}"),
+                ('probe topic rate', f'{len(rx) / elapsed:.2f} Hz (interval std '
+                                     f'{1e3 * dts.std():.1f} ms, max {1e3 * dts.max():.0f} ms)'),
+                ('all output topics, one Python listener', f'{total:.0f} msg/s'),
+                ('inlet/flow -> output latency', latency)]
+        write_section(args.markdown, 'bench_node', 'ROS node',
+                      f'bench/bench_node.py --seconds {args.seconds:g}'
+                      + (f' --case {args.case}' if args.case else ''), ('quantity', 'measured'),
+                      rows)
 
 
 if __name__ == '__main__':

@@ -73,6 +73,7 @@ def time_law(sim, iters_per_step, steps=200, rounds=10):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--rounds', type=int, default=11, help='chunks of 100 steps per model')
+    parser.add_argument('--markdown', help='write the table into this page (docs/benchmarks.md)')
     args = parser.parse_args()
     sims = {kind: Simulation(case_with(kind)) for kind in KINDS}
     dt = sims['linear_elastic'].dt
@@ -92,6 +93,13 @@ def main():
         print(f'{kind:16s} {1e3 * t:8.3f} {it:7.2f} {t / base:6.2f} {t_med / base_med:10.2f} '
               f'{1e6 * law[kind]:12.1f} {law[kind] / base_law:9.2f}')
     worst = max(rows[k][0] / base for k in KINDS if k != 'linear_elastic')
+    if args.markdown:
+        from tables import write_section
+        write_section(args.markdown, 'bench_walls', 'Wall models, 1D common carotid',
+                      'bench/bench_walls.py', ('wall', 'ms/step', 'Newton/step',
+                                               'step cost / elastic'),
+                      [(k, f'{1e3 * rows[k][0]:.3f}', f'{rows[k][2]:.2f}',
+                        f'{rows[k][0] / base:.2f}') for k in KINDS])
     print(f'worst step-cost ratio vs elastic (min over chunks): {worst:.2f} (goal <= 1.5): '
           f'{"met" if worst <= 1.5 else "NOT met"}')
 
