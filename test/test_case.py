@@ -1,7 +1,7 @@
 """Case files: shipped cases load, malformed input names its field, dump/load round-trips.
 
 The error tests assert that the message names the file, the field path and a fix, which is
-the contract of notes/case_format.md; the shipped-case tests compare with values stated in the
+the contract of docs/case-file.md; the shipped-case tests compare with values stated in the
 papers (Boileau et al. 2015, Xiao et al. 2014) as quoted in shared/reference/README.md.
 """
 import copy
