@@ -7,6 +7,7 @@ leaves the other sections alone, so every bench script can update its own table
 from __future__ import annotations
 
 import datetime
+import os
 from pathlib import Path
 import platform
 import re
@@ -15,8 +16,11 @@ from typing import Sequence
 
 HEADERS = {
     'benchmarks.md': ('# Benchmarks\n\nEvery table below is written by the script named in its '
-                      'section (`--markdown docs/benchmarks.md`); rerun the script to update '
-                      'it. Real-time factor: simulated seconds per wall second, one core.\n'),
+                      'section (`--markdown docs/benchmarks.md`); rerun the script (or `make '
+                      'docs-tables`) to update it. Real-time factor: simulated seconds per wall '
+                      'second, one core. The development machine is shared: each section names '
+                      'the load average when it was written (above the core count, timings '
+                      'stretch accordingly).\n'),
     'validation.md': ('# Validation\n\nWritten by `bench/validation.py --markdown '
                       'docs/validation.md`; rerun it to update.\n'),
     'studies.md': ('# Comparison studies\n\nWritten by `bench/studies.py --markdown '
@@ -26,14 +30,15 @@ HEADERS = {
 
 
 def machine() -> str:
-    """CPU model and core count (lscpu) and the Python version of this run."""
+    """CPU model and core count (lscpu), the load average now and the Python version."""
     try:
         text = subprocess.run(['lscpu'], capture_output=True, text=True, check=True).stdout
         info = dict(line.split(':', 1) for line in text.splitlines() if ':' in line)
         cpu = f"{info['Model name'].strip()}, {info['CPU(s)'].strip()} cores"
     except (OSError, subprocess.CalledProcessError, KeyError):
         cpu = platform.processor() or 'unknown CPU'
-    return f'{cpu}, Python {platform.python_version()}'
+    load = f', load average {os.getloadavg()[0]:.1f}' if hasattr(os, 'getloadavg') else ''
+    return f'{cpu}{load}, Python {platform.python_version()}'
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
