@@ -51,10 +51,12 @@ def main() -> None:
         print(f'== {study} on {case_name} ({wall:.0f} s)\n{text}\n', flush=True)
         if args.markdown:
             from tables import write_block
-            write_block(args.markdown, f'{study}-{case_name}', f'{study}: {case_name}',
+            kept = '\n'.join(line for line in text.splitlines()
+                              if not line.startswith('wrote '))     # local output paths
+            write_block(args.markdown, f'{study}-{case_name}',
+                        f'{study}: {case_name} ({wall:.0f} s)',
                         f'hemo-sim compare {study} config/cases/{case_name}.yaml'
-                        + (f' --probe-name {probe}' if probe else '') + f' ({wall:.0f} s)',
-                        text)
+                        + (f' --probe-name {probe}' if probe else ''), kept)
 
 
 if __name__ == '__main__':

@@ -223,8 +223,8 @@ def test_viscoelastic_walls_dissipate_and_damp(studies):
     pulse pressure at every probe (full resolution: by 0.3-0.8 mmHg) and Kelvin-Voigt, whose
     storage modulus is E at every frequency, lowers the systolic peak (0.3-0.5 mmHg). Asserted
     with a margin of 0.1 mmHg, 20x the report's rounding and above the coarse-vs-fine change.
-    In the aortic bifurcation the same walls raise peak and pulse pressure (docs/studies.md), so these
-    two checks are tied to the carotid.
+    In the aortic bifurcation the same walls raise peak and pulse pressure (docs/studies.md), so
+    these two checks are tied to the carotid.
     """
     _, result, _, _ = studies['walls']
     for probe in ('inlet', 'mid', 'outlet'):
