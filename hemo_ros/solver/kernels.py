@@ -124,31 +124,37 @@ def viscosity_table(gd, tab):
 
 
 @njit(cache=True)
-def _friction(q, A, k0, k1, gamma, layer, tab):
-    """K_R [m^2/s], dK/dq [1/m] and dK/dA [1/s] at (q, A) with one element's coefficients.
+def _friction_newtonian(k0, k1, A):
+    """K_R = k0 + k1 sqrt(A) [m^2/s], dK/dq = 0 and dK/dA [1/s] (Newtonian blood).
 
-    Newtonian blood (empty table): K_R = k0 + k1 sqrt(A). Shear-thinning blood: the viscosity
-    at the assumed profile's wall shear rate (``rheology_pipe.effective_friction``), from the
-    polynomial profile of order ``gamma`` or, where ``layer`` > 0, the flat profile with a
-    wall layer of that thickness [m] (``effective_friction_flat``); ``k0`` then holds
-    2 pi / rho [m^3/kg]. Scalars and one array only: called at every quadrature point.
+    Scalars only: it runs at every quadrature point, and an array argument of a compiled call
+    costs a reference count each time (4x the cost of the integrand, measured on ADAN56).
     """
-    if tab.shape[1] == 0:
-        if k1 == 0.0:
-            return k0, 0.0, 0.0
-        sA = np.sqrt(A)
-        return k0 + k1 * sA, 0.0, 0.5 * k1 / sA
+    if k1 == 0.0:
+        return k0, 0.0, 0.0
+    sA = np.sqrt(A)
+    return k0 + k1 * sA, 0.0, 0.5 * k1 / sA
+
+
+@njit(cache=True)
+def _friction_shear(q, A, c0, gamma, layer, tab):
+    """K_R [m^2/s], dK/dq [1/m] and dK/dA [1/s] of shear-thinning blood at (q, A).
+
+    The viscosity at the assumed profile's wall shear rate (``rheology_pipe.effective_friction``),
+    from the polynomial profile of order ``gamma`` or, where ``layer`` > 0, the flat profile with
+    a wall layer of that thickness [m] (``effective_friction_flat``); ``c0`` = 2 pi / rho.
+    """
     sign = 1.0 if q > 0.0 else (-1.0 if q < 0.0 else 0.0)
     if layer > 0.0:
         R = np.sqrt(A / np.pi)
         gd = abs(q) / (A * layer)
         mu, dmu = viscosity_table(gd, tab)
-        c = k0 / layer
+        c = c0 / layer
         return (c * R * mu, c * R * dmu * sign / (A * layer),
                 c * (mu * R / (2.0 * A) - R * dmu * gd / A))
     gd = (gamma + 2.0) * abs(q) * np.sqrt(np.pi) / A ** 1.5
     mu, dmu = viscosity_table(gd, tab)
-    c = k0 * (gamma + 2.0)
+    c = c0 * (gamma + 2.0)
     dgd_dq = (gamma + 2.0) * sign * np.sqrt(np.pi) / A ** 1.5
     return c * mu, c * dmu * dgd_dq, c * dmu * (-1.5 * gd / A)
 
@@ -157,15 +163,21 @@ def _friction(q, A, k0, k1, gamma, layer, tab):
 def _add_integrands(F, fe, rho, weight, out):
     """out[:, 0] += weight * dq/dz, out[:, 1] += weight * (momentum spatial terms)."""
     delta, k0, k1, tab, gamma, layer = fe[5], fe[6], fe[7], fe[9], fe[10], fe[11]
+    newtonian = tab.shape[1] == 0
+    irho = 1.0 / rho
     ne, nqp = F.shape[1], F.shape[2]
     for e in range(ne):
         d = delta[e]
         for g in range(nqp):
             A, dA, q, dq, dp = F[0, e, g], F[1, e, g], F[2, e, g], F[3, e, g], F[4, e, g]
-            K = _friction(q, A, k0[e], k1[e], gamma[e], layer[e], tab)[0]
-            fM = d * (2.0 * q * dq / A - q * q * dA / (A * A)) + A * dp / rho + K * q / A
+            if newtonian:
+                K = _friction_newtonian(k0[e], k1[e], A)[0]
+            else:
+                K = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)[0]
+            iA = 1.0 / A
             out[e, 0, g] += weight * dq
-            out[e, 1, g] += weight * fM
+            out[e, 1, g] += weight * (q * iA * (d * (2.0 * dq - q * dA * iA) + K)
+                                      + A * dp * irho)
 
 
 @njit(cache=True)
@@ -218,6 +230,8 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial
     """
     enodes, W, dz, N, dN, delta = fe[0], fe[1], fe[2], fe[3], fe[4], fe[5]
     k0, k1, tab, gamma, layer = fe[6], fe[7], fe[9], fe[10], fe[11]
+    newtonian = tab.shape[1] == 0
+    irho = 1.0 / rho
     ne, nqp = W.shape
     c = scheme[0] / dt
     rm = np.zeros(nnodes)
@@ -230,7 +244,10 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial
         for g in range(nqp):
             fa[g] = old[e, 0, g]
             fq[g] = old[e, 1, g]
+        at_new = False                   # the time derivative terms need the state at tau 1
         for t in range(taus.size + 1):
+            if t == taus.size and at_new:
+                break
             tau = taus[t] if t < taus.size else 1.0
             for i in range(3):
                 b = 3 * enodes[e, i]
@@ -240,17 +257,22 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial
                 n0, n1, n2 = N[0, g], N[1, g], N[2, g]
                 A = v[0] * n0 + v[3] * n1 + v[6] * n2
                 q = v[1] * n0 + v[4] * n1 + v[7] * n2
-                if t == taus.size:       # the new-level time derivative terms
+                if tau == 1.0:
                     fa[g] += c * A
                     fq[g] += c * q
+                    at_new = True
+                if t == taus.size:
                     continue
                 d0, d1, d2 = dN[0, g] * ze, dN[1, g] * ze, dN[2, g] * ze
                 dA = v[0] * d0 + v[3] * d1 + v[6] * d2
                 dq = v[1] * d0 + v[4] * d1 + v[7] * d2
                 dp = v[2] * d0 + v[5] * d1 + v[8] * d2
-                K = _friction(q, A, k0[e], k1[e], gamma[e], layer[e], tab)[0]
+                if newtonian:
+                    K = _friction_newtonian(k0[e], k1[e], A)[0]
+                else:
+                    K = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)[0]
                 iA = 1.0 / A
-                fM = d * q * iA * (2.0 * dq - q * dA * iA) + A * dp / rho + K * q * iA
+                fM = q * iA * (d * (2.0 * dq - q * dA * iA) + K) + A * dp * irho
                 fa[g] += wts[t] * dq
                 fq[g] += wts[t] * fM
                 if tau == 1.0:
@@ -277,6 +299,7 @@ def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work, F):
     """
     W, dz, N, dN, delta, mass_local = fe[1], fe[2], fe[3], fe[4], fe[5], fe[8]
     k0, k1, tab, gamma, layer = fe[6], fe[7], fe[9], fe[10], fe[11]
+    newtonian = tab.shape[1] == 0
     ne, nqp = W.shape
     c = scheme[0] / dt
     out[:] = 0.0
@@ -290,7 +313,10 @@ def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work, F):
             d = delta[e]
             for g in range(nqp):
                 A, dA, q, dq, dp = F[0, e, g], F[1, e, g], F[2, e, g], F[3, e, g], F[4, e, g]
-                K, dK_dq, dK_dA = _friction(q, A, k0[e], k1[e], gamma[e], layer[e], tab)
+                if newtonian:
+                    K, dK_dq, dK_dA = _friction_newtonian(k0[e], k1[e], A)
+                else:
+                    K, dK_dq, dK_dA = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)
                 f_A = (d * (-2.0 * q * dq / A ** 2 + 2.0 * q * q * dA / A ** 3) + dp / rho
                        + q * (dK_dA / A - K / A ** 2))
                 f_dA = -d * q * q / A ** 2
