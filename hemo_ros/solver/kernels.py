@@ -160,8 +160,11 @@ def _friction_shear(q, A, c0, gamma, layer, tab):
 
 
 @njit(cache=True)
-def _add_integrands(F, fe, rho, weight, out):
-    """out[:, 0] += weight * dq/dz, out[:, 1] += weight * (momentum spatial terms)."""
+def _add_integrands(F, fe, rho, weight, out, store, keep):
+    """out[:, 0] += weight * dq/dz, out[:, 1] += weight * (momentum spatial terms).
+
+    With ``keep`` the unweighted integrands are also written to ``store`` (nelems, 2, nqp).
+    """
     delta, k0, k1, tab, gamma, layer = fe[5], fe[6], fe[7], fe[9], fe[10], fe[11]
     newtonian = tab.shape[1] == 0
     irho = 1.0 / rho
@@ -175,9 +178,12 @@ def _add_integrands(F, fe, rho, weight, out):
             else:
                 K = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)[0]
             iA = 1.0 / A
+            fM = q * iA * (d * (2.0 * dq - q * dA * iA) + K) + A * dp * irho
             out[e, 0, g] += weight * dq
-            out[e, 1, g] += weight * (q * iA * (d * (2.0 * dq - q * dA * iA) + K)
-                                      + A * dp * irho)
+            out[e, 1, g] += weight * fM
+            if keep:
+                store[e, 0, g] = dq
+                store[e, 1, g] = fM
 
 
 @njit(cache=True)
@@ -199,7 +205,7 @@ def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old
                         old[e, f, g] = w_old * spatial[e, f, g]
         else:
             point_fields(x_old, fe, F)
-            _add_integrands(F, fe, rho, w_old, old)
+            _add_integrands(F, fe, rho, w_old, old, spatial, False)
     for xs, a in ((x_old, a1), (x_older, a2)):
         if a != 0.0:
             point_fields(xs, fe, F)
@@ -221,72 +227,48 @@ def _trial(x, x_old, tau, out):
 
 
 @njit(cache=True)
-def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial):
+def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial, F, f, work):
     """Galerkin mass and momentum residuals (nnodes,) each of the time-discrete system.
 
-    One pass over the elements: the trial states x_old + tau (x - x_old) at the element's
-    nodes, the integrands at its quadrature points, the scatter into the nodal rows. The
-    spatial integrands at ``x`` itself (tau = 1) are written to ``spatial``.
+    The integrands at the trial states x_old + tau (x - x_old) of the scheme, added to the
+    old terms, then reduced over each element's quadrature points and scattered. The spatial
+    integrands at ``x`` itself (tau = 1) are written to ``spatial``; ``F``, ``f`` (the shapes
+    of the fields at the points and of ``old``) and ``work`` (ndofs,) are scratch space.
     """
-    enodes, W, dz, N, dN, delta = fe[0], fe[1], fe[2], fe[3], fe[4], fe[5]
-    k0, k1, tab, gamma, layer = fe[6], fe[7], fe[9], fe[10], fe[11]
-    newtonian = tab.shape[1] == 0
-    irho = 1.0 / rho
+    enodes, W, N = fe[0], fe[1], fe[3]
     ne, nqp = W.shape
     c = scheme[0] / dt
+    f[:] = old
+    for t in range(taus.size):
+        tau = taus[t]
+        if tau == 1.0:
+            point_fields(x, fe, F)
+        else:
+            _trial(x, x_old, tau, work)
+            point_fields(work, fe, F)
+        _add_integrands(F, fe, rho, wts[t], f, spatial, tau == 1.0)
+    if taus[taus.size - 1] != 1.0:
+        point_fields(x, fe, F)            # the new-level time derivative terms
     rm = np.zeros(nnodes)
     rM = np.zeros(nnodes)
-    v = np.empty(9)
-    fa = np.empty(nqp)
-    fq = np.empty(nqp)
     for e in range(ne):
-        d, ze = delta[e], dz[e]
+        sa0 = sa1 = sa2 = sq0 = sq1 = sq2 = 0.0
         for g in range(nqp):
-            fa[g] = old[e, 0, g]
-            fq[g] = old[e, 1, g]
-        at_new = False                   # the time derivative terms need the state at tau 1
-        for t in range(taus.size + 1):
-            if t == taus.size and at_new:
-                break
-            tau = taus[t] if t < taus.size else 1.0
-            for i in range(3):
-                b = 3 * enodes[e, i]
-                for f in range(3):
-                    v[3 * i + f] = x_old[b + f] + tau * (x[b + f] - x_old[b + f])
-            for g in range(nqp):
-                n0, n1, n2 = N[0, g], N[1, g], N[2, g]
-                A = v[0] * n0 + v[3] * n1 + v[6] * n2
-                q = v[1] * n0 + v[4] * n1 + v[7] * n2
-                if tau == 1.0:
-                    fa[g] += c * A
-                    fq[g] += c * q
-                    at_new = True
-                if t == taus.size:
-                    continue
-                d0, d1, d2 = dN[0, g] * ze, dN[1, g] * ze, dN[2, g] * ze
-                dA = v[0] * d0 + v[3] * d1 + v[6] * d2
-                dq = v[1] * d0 + v[4] * d1 + v[7] * d2
-                dp = v[2] * d0 + v[5] * d1 + v[8] * d2
-                if newtonian:
-                    K = _friction_newtonian(k0[e], k1[e], A)[0]
-                else:
-                    K = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)[0]
-                iA = 1.0 / A
-                fM = q * iA * (d * (2.0 * dq - q * dA * iA) + K) + A * dp * irho
-                fa[g] += wts[t] * dq
-                fq[g] += wts[t] * fM
-                if tau == 1.0:
-                    spatial[e, 0, g] = dq
-                    spatial[e, 1, g] = fM
-        for i in range(3):
-            n = enodes[e, i]
-            sa = sq = 0.0
-            for g in range(nqp):
-                wn = W[e, g] * N[i, g]
-                sa += wn * fa[g]
-                sq += wn * fq[g]
-            rm[n] += sa
-            rM[n] += sq
+            fa = W[e, g] * (f[e, 0, g] + c * F[0, e, g])
+            fq = W[e, g] * (f[e, 1, g] + c * F[2, e, g])
+            sa0 += fa * N[0, g]
+            sa1 += fa * N[1, g]
+            sa2 += fa * N[2, g]
+            sq0 += fq * N[0, g]
+            sq1 += fq * N[1, g]
+            sq2 += fq * N[2, g]
+        n0, n1, n2 = enodes[e, 0], enodes[e, 1], enodes[e, 2]
+        rm[n0] += sa0
+        rm[n1] += sa1
+        rm[n2] += sa2
+        rM[n0] += sq0
+        rM[n1] += sq1
+        rM[n2] += sq2
     return rm, rM
 
 
@@ -446,13 +428,15 @@ def boundary_values(x, inflow, l_in, dt, scheme, bc, rho, out):
 # ------------------------------------------------------------------ global system
 @njit(cache=True)
 def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc,
-             wall, p0, k, end_nodes, rho, r, dpdA, spatial):
+             wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, work):
     """Full residual at trial state ``x`` into ``r``; nodal dp/dA into ``dpdA``.
 
-    Returns False where a tube law is evaluated outside its domain.
+    ``ws`` = (F, f, gal) and ``work`` are scratch space. Returns False where a tube law is
+    evaluated outside its domain.
     """
     nn = dpdA.size
-    rm, rM = galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nn, spatial)
+    rm, rM = galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nn, spatial, ws[0],
+                           ws[3], work)
     A = x[0:3 * nn:3].copy()
     p = np.empty(nn)
     ok = wall_pressure(A, wall[0], wall[1], p0, k, wall[3], p, dpdA)
@@ -646,7 +630,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
     ``ends`` = (end_nodes, end_side, nonrefl_nodes); ``opts`` = (tol, max_newton, reuse,
     max_tangent_age); ``nstate`` = [LU valid, LU age, contraction rho, factorisations,
     ``spatial`` holds the integrands at ``x_cur``] persists across steps; ``ws`` = (F, old,
-    gal) is scratch space of the element loops, allocated once. Returns (status,
+    gal, f) is scratch space of the element loops, allocated once. Returns (status,
     iterations, scaled residual norm); ``rs_out`` holds the last scaled residual (or the
     non-positive-area indicator) for diagnostics.
     """
@@ -654,7 +638,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
     row_scale, col_scale = pat[5], pat[6]
     nn = node_delta.size
     n = x_cur.size
-    F, old, gal = ws
+    F, old, gal = ws[0], ws[1], ws[2]
     l_end, l_in, old = frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho,
                                     spatial, nstate[4] != 0.0, F, old)
     nstate[4] = 0.0
@@ -678,7 +662,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
         status = NOT_CONVERGED
         for it in range(max_newton + 1):
             ok = residual(x, x_cur, x_prev, old, inflow, l_end, l_in, dt, scheme, taus, wts,
-                          fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, spatial)
+                          fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, work)
             for i in range(n):
                 rs_out[i] = r[i] * row_scale[i]
             r_norm = _max_abs(rs_out)

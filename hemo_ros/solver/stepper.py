@@ -107,10 +107,11 @@ class CompiledStepper:
         layer = np.array([d if p.kind == 'flat' else 0.0 for p in profiles])
         return viscosity_table(blood_from_case(case.blood)), gamma, layer
 
-    def workspace(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Scratch arrays of the element loops: fields at the points, old terms, tangent."""
+    def workspace(self) -> tuple[np.ndarray, ...]:
+        """Scratch of the element loops: point fields, old terms, tangent, integrands."""
         ne, nqp = self.fe[1].shape
-        return np.empty((5, ne, nqp)), np.empty((ne, 2, nqp)), np.empty((5, ne, 9))
+        return (np.empty((5, ne, nqp)), np.empty((ne, 2, nqp)), np.empty((5, ne, 9)),
+                np.empty((ne, 2, nqp)))
 
     def rescale(self) -> None:
         """Drop the pattern scaling and the factorised tangent (after a change of dt)."""
@@ -164,14 +165,15 @@ class CompiledStepper:
         sim = self.sim
         coef, taus, wts = scheme_arrays(scheme)
         spatial = np.empty_like(self.spatial)
-        F, old, gal = self.workspace()
+        ws = self.workspace()
+        F, old, gal = ws[:3]
         l_end, l_in, old = kernels.frozen_terms(sim.x, sim._x_prev, sim.dt, coef, self.fe,
                                                 self.wall, self.ends, self.node_delta,
                                                 self.rho, spatial, False, F, old)
         r, dpdA, work = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes), np.empty(sim.ndofs)
         kernels.residual(x, sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef, taus,
                          wts, self.fe, self.bc, self.wall, p0, k, self.ends[0], self.rho, r,
-                         dpdA, spatial)
+                         dpdA, spatial, ws, work)
         data = kernels.matrix_data(x, sim.x, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
                                    wts, self.fe, self.bc, self.rho, self._pattern(), self.nbnd,
                                    gal, work, F, np.empty(self.sim._nnz))
