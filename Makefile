@@ -59,6 +59,7 @@ docs: venv
 docs-tables: venv
 	$(PY) bench/validation.py --coupled --markdown docs/validation.md
 	$(PY) bench/studies.py --markdown docs/studies.md
+	$(PY) bench/bench_realtime.py --markdown docs/benchmarks.md
 	$(PY) bench/bench_1d.py --markdown docs/benchmarks.md
 	$(PY) bench/bench_networks.py --dt 5e-3 1e-2 --markdown docs/benchmarks.md
 	$(PY) bench/bench_walls.py --markdown docs/benchmarks.md

@@ -12,7 +12,7 @@ Start-up: ``hemo-sim run`` of one beat of the carotid with numba's cache empty (
 ``NUMBA_CACHE_DIR``: the first start after installing compiles the step) and with it filled.
 Each figure is the median of ``--repeats`` runs; the CPU model comes from lscpu.
 
-Usage: .venv/bin/python bench/bench_realtime.py [--repeats 3] [--markdown FILE]
+Usage: .venv/bin/python bench/bench_realtime.py [--repeats 3] [--markdown docs/benchmarks.md]
 """
 from __future__ import annotations
 
@@ -30,6 +30,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hemo_ros.case import load_case  # noqa: E402
+
+sys.path.insert(0, str(ROOT / 'bench'))
+from tables import write_section  # noqa: E402
 
 REFERENCE = ROOT.parent / 'shared' / 'reference'
 HEMO_SIM = Path(sys.executable).with_name('hemo-sim')
@@ -89,12 +92,11 @@ def start_times(case: Path, work: Path, repeats: int) -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--repeats', type=int, default=3)
-    ap.add_argument('--markdown', type=Path, help='also write the table to this file')
+    ap.add_argument('--markdown', type=Path, help='write the table into this docs page')
     args = ap.parse_args()
-    lines = [f'Machine: {cpu_model()}; load average at start '
-             f'{os.getloadavg()[0]:.2f}; median of {args.repeats} runs.', '',
-             '| case | beats | simulated [s] | wall [s] | real-time factor | floor |',
-             '| --- | --- | --- | --- | --- | --- |']
+    print(f'{cpu_model()}; load average {os.getloadavg()[0]:.2f}; median of {args.repeats}')
+    header = ('case', 'beats', 'simulated [s]', 'wall [s]', 'real-time factor', 'floor')
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         for label, source, beats, floor in CASES:
@@ -102,15 +104,17 @@ def main() -> None:
             sim_s = beats * period_of(case)
             walls = [run_once(case, beats, work / 'out.csv')[0] for _ in range(args.repeats)]
             wall = statistics.median(walls)
-            lines.append(f'| {label} | {beats} | {sim_s:.2f} | {wall:.2f} | '
-                         f'{sim_s / wall:.2f}x | {floor:g}x |')
-            print(lines[-1], flush=True)
+            rows.append((label, beats, f'{sim_s:.2f}', f'{wall:.2f}', f'{sim_s / wall:.2f}x',
+                         f'{floor:g}x'))
+            print(' | '.join(str(c) for c in rows[-1]), flush=True)
         cold, warm = start_times(prepare(CASES[0][1], work), work, args.repeats)
-    lines += ['', f'Start-up, `hemo-sim run` of one carotid beat: first start (empty numba '
-                  f'cache, compiles the step) {cold:.1f} s, warm start {warm:.1f} s.']
-    print('\n'.join(lines))
+    note = (f'Start-up, `hemo-sim run` of one carotid beat (whole process): first start with an '
+            f'empty numba cache (compiles the step) {cold:.1f} s, warm start {warm:.1f} s. '
+            f'Median of {args.repeats} runs each.')
+    print(note)
     if args.markdown:
-        args.markdown.write_text('\n'.join(lines) + '\n')
+        write_section(args.markdown, 'bench_realtime', 'hemo-sim run, whole process, CN 1 ms',
+                      'bench/bench_realtime.py', header, rows, [note])
 
 
 if __name__ == '__main__':

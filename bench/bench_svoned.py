@@ -44,6 +44,9 @@ sys.path.insert(0, str(ROOT))
 
 from hemo_ros.case import load_case  # noqa: E402
 
+sys.path.insert(0, str(ROOT / 'bench'))
+from tables import write_section  # noqa: E402
+
 DECK = ROOT.parent / 'shared' / 'reference' / 'xiao2014_svOneDSolver' / 'svOneD_bifurcation_RCR.in'
 DYN_CM2 = 0.1      # Pa
 CM3_S = 1.0e-6     # m^3/s
@@ -176,6 +179,8 @@ def main() -> int:
                     help='hemo-sim executable (default: .venv/bin/hemo-sim, else on PATH)')
     ap.add_argument('--tol', type=float, default=0.03,
                     help='relative limit on the mean inlet pressure and flow (0.03)')
+    ap.add_argument('--markdown', type=Path, default=None,
+                    help='write the result into this docs page (docs/benchmarks.md)')
     ap.add_argument('--keep', type=Path, default=None,
                     help='work in this folder and keep it (default: a temporary one)')
     args = ap.parse_args()
@@ -252,6 +257,16 @@ def main() -> int:
         faster = 'hemo_ros' if ratio_w >= 1.0 else 'svOneDSolver'
         print(f'  ratio svOneDSolver / hemo_ros: {ratio_w:.2f} (wall), {ratio_c:.2f} (CPU): '
               f'{faster} is faster')
+        if args.markdown:
+            rows = [(k, f'{w:.2f}', f'{c:.2f}', f'{sim_seconds / w:.2f}x') for k, (w, c) in
+                    med.items()]
+            write_section(args.markdown, 'bench_svoned',
+                          f'svOneDSolver side by side ({args.deck.name}, {args.beats} beats)',
+                          'SVONED_BIN=... bench/bench_svoned.py',
+                          ('solver', 'wall [s]', 'CPU [s]', 'real-time factor'), rows,
+                          [f'Median of {args.rounds} alternating rounds, whole process; ratio '
+                           f'svOneDSolver / hemo_ros {ratio_w:.2f} (wall), {ratio_c:.2f} (CPU).'
+                           + ('' if ok else ' The two results DISAGREE (see the output).')])
         return 0 if ok else 1
     finally:
         if args.keep is None:
