@@ -216,12 +216,7 @@ class TwoLayerTubeLaw(TubeLaw):
         k, p_hist = self._affine_terms(state, dt)
         return self.p_ref + p_hist, k
 
-    def pressure(self, A: np.ndarray, state: LayeredState,
-                 dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Pressure [Pa] and dp/dA [Pa/m^2] at the new time level (history ``state``)."""
-        k, p_hist = self._affine_terms(state, dt)
-        s = np.sqrt(A / self.A_ref)
-        return self.p_ref + k * (s - 1.0) + p_hist, 0.5 * k / (s * self.A_ref)
+    pressure = TubeLaw.affine_pressure
 
     def update_state(self, A: np.ndarray, state: LayeredState, dt: float) -> LayeredState:
         """History after a converged step of length ``dt`` [s] ending at area ``A`` [m^2]."""

@@ -227,13 +227,7 @@ class PronyTubeLaw(TubeLaw):
         effective, hist = self._affine_terms(state, dt)
         return self.p_ref + hist, effective
 
-    def pressure(self, A: np.ndarray, state: MaxwellState,
-                 dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Pressure [Pa] and dp/dA [Pa/m^2] at the new time level (history ``state``)."""
-        effective, hist = self._affine_terms(state, dt)
-        s = np.sqrt(A / self.A_ref)
-        p = self.p_ref + effective * (s - 1.0) + hist
-        return p, 0.5 * effective / (s * self.A_ref)
+    pressure = TubeLaw.affine_pressure
 
     def update_state(self, A: np.ndarray, state: MaxwellState, dt: float) -> MaxwellState:
         """Branch stresses after a converged step of length ``dt`` [s] ending at ``A`` [m^2]."""
@@ -324,15 +318,7 @@ class KelvinVoigtTubeLaw(TubeLaw):
         eta = self.viscous_stiffness / dt
         return self.p_ref - eta * state, self.stiffness + eta
 
-    def pressure(self, A: np.ndarray, state: np.ndarray,
-                 dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Pressure [Pa] and dp/dA [Pa/m^2] at the new time level."""
-        if not dt > 0.0:
-            raise ValueError(f'dt must be positive, got {dt!r}')
-        s = np.sqrt(A / self.A_ref)
-        eta = self.viscous_stiffness / dt
-        p = self.p_ref + self.stiffness * (s - 1.0) + eta * (s - 1.0 - state)
-        return p, 0.5 * (self.stiffness + eta) / (s * self.A_ref)
+    pressure = TubeLaw.affine_pressure
 
 
 WALL_MODELS.setdefault('kelvin_voigt', KelvinVoigtTubeLaw)

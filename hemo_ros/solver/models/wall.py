@@ -70,6 +70,17 @@ class TubeLaw:
         """Pressure [Pa] and dp/dA [Pa/m^2] at the new time level."""
         return self.elastic_pressure(A)
 
+    def affine_pressure(self, A: np.ndarray, state: Any,
+                        dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Pressure [Pa] and dp/dA [Pa/m^2] of p = p0 + k (s - 1) with ``step_terms``.
+
+        The new-level pressure of every law of the root form (linear elastic with history:
+        Kelvin-Voigt, standard linear solid, Prony series, two-layer).
+        """
+        p0, k = self.step_terms(state, dt)
+        s = np.sqrt(A / self.A_ref)
+        return p0 + k * (s - 1.0), 0.5 * k / (s * self.A_ref)
+
     def step_terms(self, state: Any, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """(p0 [Pa], k [Pa]) of the new-level law p = p0 + k f(s) of ``form``, s = sqrt(A/A_ref).
 
