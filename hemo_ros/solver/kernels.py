@@ -36,65 +36,65 @@ OK, NOT_CONVERGED, NOT_FINITE, AREA_NONPOSITIVE, PIVOT_LOST = 0, 1, 2, 3, 4
 
 # --------------------------------------------------------------------------- tube laws
 @njit(cache=True)
-def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
-    """Nodal pressure [Pa] and dp/dA [Pa/m^2] of the step's tube laws, written in place.
+def tube_law(A, form, A_ref, p0, k, jm):
+    """(p [Pa], dp/dA [Pa/m^2], in domain) of one node's tube law over the step.
 
     ``form`` selects p = p0 + k (s - 1) (linear elastic and viscoelastic laws, with the
     step's history in p0 and the effective stiffness in k), p0 + k (1 - 1/s) (Olufsen) or the
-    Gent law p0 + k (1 - s^-4) / (jm - (s - 1/s)^2), with s = sqrt(A / A_ref).
-    Returns False if an area lies beyond the Gent law's limiting extensibility.
+    Gent law p0 + k (1 - s^-4) / (jm - (s - 1/s)^2), with s = sqrt(A / A_ref); out of domain
+    is an area beyond the Gent law's limiting extensibility.
     """
-    ok = True
-    for i in range(A.size):
-        s = np.sqrt(A[i] / A_ref[i])
-        f = form[i]
-        if f == FORM_ROOT:
-            p[i] = p0[i] + k[i] * (s - 1.0)
-            dpdA[i] = 0.5 * k[i] / (s * A_ref[i])
-        elif f == FORM_OLUFSEN:
-            so = 1.0 / s
-            p[i] = p0[i] + k[i] * (1.0 - so)
-            dpdA[i] = 0.5 * k[i] * so / A[i]
-        else:
-            x = s - 1.0 / s
-            den = jm[i] - x * x
-            if den <= 0.0:
-                ok = False
-                den = 1e-300
-            num = 1.0 - s ** -4
-            dnum = 4.0 * s ** -5
-            dden = -2.0 * x * (1.0 + s ** -2)
-            p[i] = p0[i] + k[i] * num / den
-            dpdA[i] = k[i] * (dnum * den - num * dden) / (den * den) / (2.0 * s * A_ref[i])
-    return ok
+    s = np.sqrt(A / A_ref)
+    if form == FORM_ROOT:
+        return p0 + k * (s - 1.0), 0.5 * k / (s * A_ref), True
+    if form == FORM_OLUFSEN:
+        so = 1.0 / s
+        return p0 + k * (1.0 - so), 0.5 * k * so / A, True
+    x = s - 1.0 / s
+    den = jm - x * x
+    ok = den > 0.0
+    if not ok:
+        den = 1e-300
+    num = 1.0 - s ** -4
+    dnum = 4.0 * s ** -5
+    dden = -2.0 * x * (1.0 + s ** -2)
+    return (p0 + k * num / den, k * (dnum * den - num * dden) / (den * den) / (2.0 * s * A_ref),
+            ok)
 
 
 @njit(cache=True)
-def elastic_slope(A, wall):
-    """Elastic dp/dA [Pa/m^2] at nodal areas ``A``, for wave speeds and characteristics."""
-    form, A_ref, k_el, jm = wall
-    p = np.empty(A.size)
-    slope = np.empty(A.size)
-    wall_pressure(A, form, A_ref, np.zeros(A.size), k_el, jm, p, slope)
-    return slope
+def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
+    """Nodal pressure [Pa] and dp/dA [Pa/m^2] of the step's tube laws, written in place.
+
+    Returns False if a node's area is outside its law's domain (see ``tube_law``).
+    """
+    ok = True
+    for i in range(A.size):
+        p[i], dpdA[i], inside = tube_law(A[i], form[i], A_ref[i], p0[i], k[i], jm[i])
+        ok = ok and inside
+    return ok
 
 
 # --------------------------------------------------------------------- Galerkin terms
 @njit(cache=True)
-def point_fields(x, fe, F):
-    """A, dA/dz, q, dq/dz, dp/dz at every quadrature point into ``F`` (5, nelems, nqp)."""
+def point_fields(x, fe, F, derivatives=True):
+    """A, dA/dz, q, dq/dz, dp/dz at every quadrature point into ``F`` (5, nelems, nqp).
+
+    Without ``derivatives`` only A and q (rows 0 and 2) are written.
+    """
     enodes, W, dz, N, dN = fe[0], fe[1], fe[2], fe[3], fe[4]
     ne, nqp = W.shape
     for e in range(ne):
         b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
         for g in range(nqp):
             n0, n1, n2 = N[0, g], N[1, g], N[2, g]
-            d0, d1, d2 = dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e]
             F[0, e, g] = x[b0] * n0 + x[b1] * n1 + x[b2] * n2
-            F[1, e, g] = x[b0] * d0 + x[b1] * d1 + x[b2] * d2
             F[2, e, g] = x[b0 + 1] * n0 + x[b1 + 1] * n1 + x[b2 + 1] * n2
-            F[3, e, g] = x[b0 + 1] * d0 + x[b1 + 1] * d1 + x[b2 + 1] * d2
-            F[4, e, g] = x[b0 + 2] * d0 + x[b1 + 2] * d1 + x[b2 + 2] * d2
+            if derivatives:
+                d0, d1, d2 = dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e]
+                F[1, e, g] = x[b0] * d0 + x[b1] * d1 + x[b2] * d2
+                F[3, e, g] = x[b0 + 1] * d0 + x[b1 + 1] * d1 + x[b2 + 1] * d2
+                F[4, e, g] = x[b0 + 2] * d0 + x[b1 + 2] * d1 + x[b2 + 2] * d2
 
 
 @njit(cache=True)
@@ -208,7 +208,7 @@ def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old
             _add_integrands(F, fe, rho, w_old, old, spatial, False)
     for xs, a in ((x_old, a1), (x_older, a2)):
         if a != 0.0:
-            point_fields(xs, fe, F)
+            point_fields(xs, fe, F, False)
             for e in range(ne):
                 for g in range(nqp):
                     old[e, 0, g] += (a / dt) * F[0, e, g]
@@ -248,7 +248,7 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial
             point_fields(work, fe, F)
         _add_integrands(F, fe, rho, wts[t], f, spatial, tau == 1.0)
     if taus[taus.size - 1] != 1.0:
-        point_fields(x, fe, F)            # the new-level time derivative terms
+        point_fields(x, fe, F, False)     # the new-level time derivative terms
     rm = np.zeros(nnodes)
     rM = np.zeros(nnodes)
     for e in range(ne):
@@ -320,15 +320,20 @@ def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work, F):
 
 # ------------------------------------------------------------------- boundary rows
 @njit(cache=True)
-def characteristic(x, delta, slope, nodes, side, rho):
-    """l_A of the characteristic leaving (side +1 at a distal end) or entering, per node."""
+def characteristic(x, delta, wall, nodes, side, rho):
+    """l_A of the characteristic leaving (side +1 at a distal end) or entering, per node.
+
+    The wave speed comes from the elastic tube law ``wall`` = (form, A_ref, k, J_m).
+    """
+    form, A_ref, k_el, jm = wall
     out = np.empty(nodes.size)
-    for k in range(nodes.size):
-        n = nodes[k]
+    for m in range(nodes.size):
+        n = nodes[m]
         A, q = x[3 * n + A_], x[3 * n + Q_]
+        slope = tube_law(A, form[n], A_ref[n], 0.0, k_el[n], jm[n])[1]
         d, u = delta[n], q / A
-        s = np.sqrt(A * slope[n] / rho + d * (d - 1.0) * u * u)
-        out[k] = (d * u + side[k] * s) - 2.0 * d * u
+        s = np.sqrt(A * slope / rho + d * (d - 1.0) * u * u)
+        out[m] = (d * u + side[m] * s) - 2.0 * d * u
     return out
 
 
@@ -614,9 +619,8 @@ def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho, spa
     x_mid = x_cur + 0.5 * (x_cur - x_prev)
     for i in range(nn):
         x_mid[3 * i] = max(x_mid[3 * i], 0.5 * x_cur[3 * i])
-    slope = elastic_slope(x_mid[0:3 * nn:3].copy(), wall)
-    l_end = characteristic(x_mid, node_delta, slope, end_nodes, end_side, rho)
-    l_in = characteristic(x_mid, node_delta, slope, nr_nodes, -np.ones(nr_nodes.size), rho)
+    l_end = characteristic(x_mid, node_delta, wall, end_nodes, end_side, rho)
+    l_in = characteristic(x_mid, node_delta, wall, nr_nodes, -np.ones(nr_nodes.size), rho)
     old_terms(x_cur, x_prev, dt, scheme, fe, rho, spatial, have_spatial, F, old)
     return l_end, l_in, old
 
