@@ -500,6 +500,12 @@ def lu_numeric(data, lu):
     Returns False if a pivot falls below 1e-10 of its column's largest entry (the fixed
     row order no longer suits the matrix; the caller re-pivots).
     """
+    return lu_numeric_tol(data, lu, 1e-10)
+
+
+@njit(cache=True)
+def lu_numeric_tol(data, lu, pivot_tol):
+    """:func:`lu_numeric` with the smallest accepted |pivot| / column maximum ``pivot_tol``."""
     (to_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
      perm_r, perm_c, w, _) = lu
     n = U_diag.size
@@ -521,7 +527,7 @@ def lu_numeric(data, lu):
                     w[L_rows[s]] -= L_vals[s] * ukj
         piv = w[j]
         w[j] = 0.0
-        if not abs(piv) > 1e-10 * big:
+        if not abs(piv) > pivot_tol * big:
             return False
         U_diag[j] = piv
         for p in range(L_indptr[j], L_indptr[j + 1]):

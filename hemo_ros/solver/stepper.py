@@ -40,7 +40,8 @@ TABLE_NODES_PER_DECADE = 64   # Hermite error ~ (ln 10 / 64)^4 / 384 ~ 4e-9 of m
 TABLE_RANGE = (1.0e-8, 1.0e6)  # shear rates tabulated [1/s]; physiological ones are 1e-2..1e4
 
 
-def viscosity_table(model: BloodModel) -> np.ndarray:
+def viscosity_table(model: BloodModel,
+                    nodes_per_decade: int = TABLE_NODES_PER_DECADE) -> np.ndarray:
     """Rows (ln gd, mu, d mu / d ln gd) of ``model`` on a log grid, for ``kernels``.
 
     The grid starts at the law's ``shear_rate_min`` where it has one (the power law is held
@@ -49,7 +50,7 @@ def viscosity_table(model: BloodModel) -> np.ndarray:
     lo = getattr(model, 'shear_rate_min', TABLE_RANGE[0])
     decades = np.log10(TABLE_RANGE[1] / lo)
     lg = np.linspace(np.log(lo), np.log(TABLE_RANGE[1]),
-                     int(np.ceil(decades * TABLE_NODES_PER_DECADE)) + 1)
+                     int(np.ceil(decades * nodes_per_decade)) + 1)
     gd = np.exp(lg)
     mu, dmu = model.viscosity_and_derivative(gd)
     dmu[0] = model.viscosity_and_derivative(gd[:1] * (1.0 + 1e-9))[1][0]   # right-sided
@@ -168,23 +169,34 @@ class CompiledStepper:
             ctx = sim._context(sim.t + sim.dt)
             r, dpdA = sim._residual(x, ctx)
             data = sim._matrix(x, dpdA, ctx).data
-        n = sim.ndofs
-        A = csc_matrix((data, sim._indices, sim._indptr), shape=(n, n))
-        lu = splu(A, diag_pivot_thresh=PIVOT_THRESHOLD)
-        perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
-        # B = Pr A Pc (scipy's convention): B[perm_r[i], perm_c[j]] = A[i, j]
-        cols = np.repeat(np.arange(n), np.diff(sim._indptr))
-        brow, bcol = perm_r[sim._indices], perm_c[cols]
-        order = np.lexsort((brow, bcol))
-        to_B = np.empty(order.size, np.int64)
-        to_B[order] = np.arange(order.size)
-        B_indptr = np.searchsorted(bcol[order], np.arange(n + 1)).astype(np.int64)
-        B_rows = brow[order].astype(np.int64)
-        capacity = 8 * (lu.L.nnz + lu.U.nnz) + n
-        L_ip, L_rows, U_ip, U_rows = kernels.lu_symbolic(B_indptr, B_rows, n, capacity)
-        if L_rows.size == 0 and U_rows.size == 0 and n > 1:
-            raise RuntimeError('symbolic LU failed: structurally zero pivot')
         self.nstate[0] = 0.0
-        return (to_B, B_indptr, B_rows, L_ip, L_rows, np.zeros(L_rows.size), U_ip, U_rows,
-                np.zeros(U_rows.size), np.zeros(n), perm_r, perm_c, np.zeros(n),
-                np.zeros(data.size))
+        return fixed_order_lu(data, sim._indices, sim._indptr, sim.ndofs)
+
+
+def fixed_order_lu(data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int,
+                   pivot_threshold: float = PIVOT_THRESHOLD) -> tuple:
+    """Storage of a fixed-order sparse LU (``kernels.lu_numeric`` / ``lu_solve``).
+
+    The row and column orders come from one SuperLU factorisation of the CSC matrix
+    (``data``, ``indices``, ``indptr``) of size ``n`` (COLAMD columns, threshold row
+    pivoting); the symbolic L, U patterns of the permuted matrix are computed once. The
+    numeric values are zero until ``kernels.lu_numeric`` fills them.
+    """
+    A = csc_matrix((data, indices, indptr), shape=(n, n))
+    lu = splu(A, diag_pivot_thresh=pivot_threshold)
+    perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
+    # B = Pr A Pc (scipy's convention): B[perm_r[i], perm_c[j]] = A[i, j]
+    cols = np.repeat(np.arange(n), np.diff(indptr))
+    brow, bcol = perm_r[indices], perm_c[cols]
+    order = np.lexsort((brow, bcol))
+    to_B = np.empty(order.size, np.int64)
+    to_B[order] = np.arange(order.size)
+    B_indptr = np.searchsorted(bcol[order], np.arange(n + 1)).astype(np.int64)
+    B_rows = brow[order].astype(np.int64)
+    capacity = 8 * (lu.L.nnz + lu.U.nnz) + n
+    L_ip, L_rows, U_ip, U_rows = kernels.lu_symbolic(B_indptr, B_rows, n, capacity)
+    if L_rows.size == 0 and U_rows.size == 0 and n > 1:
+        raise RuntimeError('symbolic LU failed: structurally zero pivot')
+    return (to_B, B_indptr, B_rows, L_ip, L_rows, np.zeros(L_rows.size), U_ip, U_rows,
+            np.zeros(U_rows.size), np.zeros(n), perm_r, perm_c, np.zeros(n),
+            np.zeros(data.size))

@@ -38,10 +38,11 @@ from dataclasses import dataclass
 from typing import Any, Callable, Optional, Union
 
 import numpy as np
-from scipy.sparse.linalg import splu
 
 from hemo_ros.solver.axisym.assembly import SparsePattern, scatter
+from hemo_ros.solver.axisym import kernels
 from hemo_ros.solver.axisym.mesh import AxisymmetricMesh
+from hemo_ros.solver.axisym.stepper import AxisymStepper
 from hemo_ros.solver.axisym.womersley import WomersleyFlowProfile
 
 
@@ -150,6 +151,7 @@ class AxisymmetricVessel:
         self._mass_matrix()
         self._init_state(initial_pressure, initial_velocity)
         self.newton_iterations = 0
+        self._kernel = AxisymStepper(self)
 
     # ------------------------------------------------------------------ set-up
     def _layout(self) -> None:
@@ -443,33 +445,18 @@ class AxisymmetricVessel:
         """
         x = self._predict() if guess is None else np.array(guess, dtype=float)
         x_start = x.copy()
-        scale = self._update_scale()
-        F = self._residual_jacobian(x, jac=False)[0]
-        if self._lu is None or not self.reuse_jacobian or self._lu_dt != self.dt:
-            self._refactor(x)
-        fresh, prev, it = self._lu_fresh, None, 0
-        while it < self.max_newton:
-            dx = self._lu.solve(-F)
-            nrm = float(np.max(np.abs(dx) / scale))
-            theta = nrm / prev if prev else 0.0
-            if fresh and not np.isfinite(nrm):
-                self._diverged(dx, scale, 'the Newton update is not finite')
-            if (not fresh and prev is not None and theta > self.max_contraction) \
-                    or not np.isfinite(nrm):
-                self._refactor(x)        # stale tangent: rebuild it here, retry the update
-                fresh, prev = True, None
-                continue
-            it += 1
-            x += dx
-            F = self._residual_jacobian(x, jac=False)[0]
-            if nrm <= self.newton_tol or (0.0 < theta < 1.0 and
-                                          theta / (1.0 - theta) * nrm <= self.newton_tol):
-                break
-            prev, fresh = nrm, False
-            if not self.reuse_jacobian:
-                self._refactor(x)
-                fresh = True
-        else:
+        key = (self.newton_tol, self.max_newton, self.reuse_jacobian, self.max_contraction)
+        if getattr(self, '_opts', (None,))[0] != key:
+            self._opts = (key, np.array(key, dtype=float))
+        refactor = self._lu is None or not self.reuse_jacobian or self._lu_dt != self.dt
+        status, it, nfact, S, scale = self._kernel.newton(x, refactor, self._opts[1])
+        if nfact:
+            self.factorizations += nfact
+            self._lu, self._lu_fresh, self._lu_dt = self._kernel.lu, True, self.dt
+        self._S_last = S
+        if status == kernels.NOT_FINITE:
+            self._diverged(self._kernel.dx, scale, 'the Newton update is not finite')
+        elif status != kernels.OK:
             x, it = self._damped_newton(x_start, scale)
         if np.min(x[self.iR:self.iC]) <= 0.0:
             self._diverged(np.where(x[:self.iC] <= 0.0, 1.0, 0.0), np.ones(self.iC),
@@ -490,7 +477,7 @@ class AxisymmetricVessel:
         it = 0
         for it in range(1, 3 * self.max_newton + 1):
             self._refactor(x)
-            dx = self._lu.solve(-self._residual_jacobian(x, jac=False)[0])
+            dx = self._kernel.solve(-self._residual(x))
             nrm = float(np.max(np.abs(dx) / scale))
             if not np.isfinite(nrm):
                 break
@@ -500,7 +487,7 @@ class AxisymmetricVessel:
             while lam >= 1.0 / 64.0:
                 trial = x + lam * dx
                 if np.min(trial[self.iR:self.iC]) > 0.0:
-                    corr = self._lu.solve(-self._residual_jacobian(trial, jac=False)[0])
+                    corr = self._kernel.solve(-self._residual(trial))
                     if float(np.max(np.abs(corr) / scale)) <= (1.0 - 0.5 * lam) * nrm:
                         break
                 lam *= 0.5
@@ -544,11 +531,16 @@ class AxisymmetricVessel:
         self._lu = None
 
     def _refactor(self, x: np.ndarray) -> None:
-        """Build the tangent at ``x`` and factorise it (sparse LU)."""
-        J = self._residual_jacobian(x, jac=True)[1]
-        self._lu = splu(J)
+        """Build the tangent at ``x`` and factorise it (compiled, fixed-order sparse LU)."""
+        self._S_last = self._kernel.refactor(x)
+        self._lu = self._kernel.lu
         self._lu_fresh, self._lu_dt = True, self.dt
         self.factorizations += 1
+
+    def _residual(self, x: np.ndarray) -> np.ndarray:
+        """Compiled residual F(x) of the step (``_residual_jacobian`` is its reference)."""
+        F, self._S_last, _ = self._kernel.evaluate(x, tangent=False)
+        return F
 
     def _predict(self) -> np.ndarray:
         """Starting iterate: quadratic extrapolation of the last three committed states."""
