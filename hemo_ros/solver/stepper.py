@@ -174,16 +174,17 @@ class CompiledStepper:
 
 
 def fixed_order_lu(data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int,
-                   pivot_threshold: float = PIVOT_THRESHOLD) -> tuple:
+                   pivot_threshold: float = PIVOT_THRESHOLD, permc_spec: str = 'COLAMD'
+                   ) -> tuple:
     """Storage of a fixed-order sparse LU (``kernels.lu_numeric`` / ``lu_solve``).
 
     The row and column orders come from one SuperLU factorisation of the CSC matrix
-    (``data``, ``indices``, ``indptr``) of size ``n`` (COLAMD columns, threshold row
-    pivoting); the symbolic L, U patterns of the permuted matrix are computed once. The
-    numeric values are zero until ``kernels.lu_numeric`` fills them.
+    (``data``, ``indices``, ``indptr``) of size ``n`` (column order ``permc_spec``, row
+    pivoting with threshold ``pivot_threshold``); the symbolic L, U patterns of the permuted
+    matrix are computed once. The numeric values are zero until ``kernels.lu_numeric`` fills them.
     """
     A = csc_matrix((data, indices, indptr), shape=(n, n))
-    lu = splu(A, diag_pivot_thresh=pivot_threshold)
+    lu = splu(A, permc_spec=permc_spec, diag_pivot_thresh=pivot_threshold)
     perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
     # B = Pr A Pc (scipy's convention): B[perm_r[i], perm_c[j]] = A[i, j]
     cols = np.repeat(np.arange(n), np.diff(indptr))

@@ -49,6 +49,8 @@ WALL_DOMAIN = 5        # a tube law evaluated outside its domain (Gent limit)
 # would re-pivot forever; a poor pivot shows as a stalled iteration, which refactorises
 PIVOT_TOL = 1e-15
 TWO_PI = 2.0 * np.pi
+# reassociation lets the quadrature sums vectorise; no finite-math assumptions (NaN checks)
+FAST = {'reassoc', 'contract'}
 
 
 @njit(cache=True)
@@ -76,14 +78,13 @@ def _line_point(v0, v1, v2, psi1, dpsi1, q, g):
             (v0 * dpsi1[0, q] + v1 * dpsi1[1, q] + v2 * dpsi1[2, q]) * g)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def spatial(x, fe, line, lay, bnd, S, Ub):
     """Spatial operator S(x) over all evolution rows into ``S`` (``_spatial``)."""
     t, tz, ge, gz, eta, W, phi, dxi, dze, psi, dpsi = fe[:11]
     tab, mu0, rho = fe[12], fe[13], fe[14]
     tz1, g1, dz1, psi1, dpsi1, sw = line
-    n_eta, n_zn, iP, iR, iC, wk = lay[0][0], lay[0][1], lay[0][2], lay[0][3], lay[0][4], \
-        lay[0][5]
+    n_eta, n_zn, iP, iR, iC, wk, _ = lay[0]
     in_nodes, out_nodes = lay[1], lay[2]
     p_in, p_out, R1, R2, pven = bnd[0][2], bnd[0][3], bnd[0][5], bnd[0][7], bnd[0][8]
     S[:] = 0.0
@@ -138,15 +139,16 @@ def spatial(x, fe, line, lay, bnd, S, Ub):
         S[iC] = -(qL - (x[iC] - pven) / R2)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def residual(x, x_old, S_old, fe, line, lay, bnd, wall, F, S, pw, dpdA, Ub):
-    """Residual F(x) of the step from ``x_old`` into ``F``; S(x) into ``S``, the wall's
-    p and dp/dA into ``pw``, ``dpdA`` (``_residual_jacobian``). False outside a tube law's
-    domain."""
+    """Residual F(x) of the step from ``x_old`` into ``F`` (``_residual_jacobian``).
+
+    S(x) goes to ``S``, the wall's p and dp/dA to ``pw``, ``dpdA``. Returns False outside
+    a tube law's domain.
+    """
     t, Me = fe[0], fe[11]
     tz1, dz1, psi1 = line[0], line[2], line[3]
-    n_zn, iP, iR, iC, wk, flow_inlet = lay[0][1], lay[0][2], lay[0][3], lay[0][4], lay[0][5], \
-        lay[0][6]
+    _, n_zn, iP, iR, iC, wk, flow_inlet = lay[0]
     dirichlet, inlet_dir = lay[3], lay[4]
     th, dt, R_ref0, C, R2 = bnd[0][0], bnd[0][1], bnd[0][4], bnd[0][6], bnd[0][7]
     g = bnd[1]
@@ -185,7 +187,7 @@ def residual(x, x_old, S_old, fe, line, lay, bnd, wall, F, S, pw, dpdA, Ub):
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
     """Tangent of ``residual`` at ``x`` in CSC order of the fixed pattern into ``data``.
 
@@ -328,8 +330,7 @@ def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
 @njit(cache=True)
 def step_scale(x_old, lay, wall, scale):
     """Scales of the Newton update test (``AxisymmetricVessel._update_scale``)."""
-    n_eta, n_zn, iP, iR, iC, wk = lay[0][0], lay[0][1], lay[0][2], lay[0][3], lay[0][4], \
-        lay[0][5]
+    _, n_zn, iP, iR, iC, wk, _ = lay[0]
     A = np.empty(n_zn)
     for b in range(n_zn):
         A[b] = np.pi * x_old[iR + b] ** 2
@@ -357,6 +358,20 @@ def _scaled_norm(dx, scale):
         if not a <= m:
             m = a
     return m
+
+
+@njit(cache=True)
+def solve(lu, b, lay):
+    """Solve with the factors in ``lu``; the wall rows u = 0 exactly (their row is u itself).
+
+    The fixed row order need not pivot a wall row on its own column, which would leave
+    round-off (~1e-21 m/s) in the no-slip velocity.
+    """
+    x = lu_solve(lu, b)
+    n_zn, wall_rows = lay[0][1], lay[3]
+    for k in range(n_zn):
+        x[wall_rows[k]] = b[wall_rows[k]]
+    return x
 
 
 @njit(cache=True)
@@ -398,7 +413,7 @@ def newton_step(x, x_old, S_old, fe, line, lay, bnd, wall, pat, lu, opts, nstate
     while it < max_newton:
         for i in range(n):
             rhs[i] = -F[i]
-        dx[:] = lu_solve(lu, rhs)
+        dx[:] = solve(lu, rhs, lay)
         nrm = _scaled_norm(dx, scale)
         theta = nrm / prev if prev > 0.0 else 0.0
         finite = np.isfinite(nrm)

@@ -39,8 +39,8 @@ from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
-from hemo_ros.solver.axisym.assembly import SparsePattern, scatter
 from hemo_ros.solver.axisym import kernels
+from hemo_ros.solver.axisym.assembly import SparsePattern, scatter
 from hemo_ros.solver.axisym.mesh import AxisymmetricMesh
 from hemo_ros.solver.axisym.stepper import AxisymStepper
 from hemo_ros.solver.axisym.womersley import WomersleyFlowProfile

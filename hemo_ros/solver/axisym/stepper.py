@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from hemo_ros.solver.axisym import kernels
-from hemo_ros.solver.kernels import lu_numeric_tol, lu_solve
+from hemo_ros.solver.kernels import lu_numeric_tol
 from hemo_ros.solver.models.blood import NewtonianBlood
 from hemo_ros.solver.stepper import fixed_order_lu, viscosity_table
 
@@ -22,6 +22,9 @@ if TYPE_CHECKING:
     from hemo_ros.solver.axisym.solver import AxisymmetricVessel
 
 MASKED_BLOCKS = (0, 1, 2, 3, 4, 9, 10, 11)   # evolution rows: dropped on Dirichlet rows
+# minimum-degree order on A^T + A with a low pivot threshold: 26k entries in L + U on the
+# shipped carotid (COLAMD with the 1D model's 0.1: 41k), so the solves are 1.5x faster
+PERMC_SPEC, PIVOT_THRESHOLD = 'MMD_AT_PLUS_A', 0.01
 TABLE_TOL = 1e-8        # largest relative error of the viscosity table between its nodes
 
 
@@ -79,8 +82,11 @@ class AxisymStepper:
         self.dx = np.zeros(v.n)
 
     def _nodal(self, a: Any) -> np.ndarray:
-        return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float),
-                                                    (self.v.mesh.n_zn,)))
+        nz = self.v.mesh.n_zn
+        if isinstance(a, np.ndarray) and a.shape == (nz,) and a.dtype == np.float64 \
+                and a.flags.c_contiguous:
+            return a
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (nz,)))
 
     def step_arrays(self) -> tuple[tuple, tuple]:
         """(``bnd``, ``wall``) of the step from the committed state to t + dt."""
@@ -123,7 +129,7 @@ class AxisymStepper:
     def _order(self, data: np.ndarray) -> None:
         p = self.v.pattern
         self.lu = fixed_order_lu(data, p.indices.astype(np.int64), p.indptr.astype(np.int64),
-                                 self.v.n)
+                                 self.v.n, PIVOT_THRESHOLD, PERMC_SPEC)
 
     def refactor(self, x: np.ndarray) -> np.ndarray:
         """Factorise the tangent at ``x``; returns S(x)."""
@@ -138,7 +144,7 @@ class AxisymStepper:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """Solve with the last factorised tangent."""
-        return lu_solve(self.lu, np.ascontiguousarray(b, dtype=float))
+        return kernels.solve(self.lu, np.ascontiguousarray(b, dtype=float), self.lay)
 
     def newton(self, x: np.ndarray, refactor_first: bool, opts: np.ndarray
                ) -> tuple[int, int, int, np.ndarray, np.ndarray]:
