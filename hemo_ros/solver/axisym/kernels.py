@@ -43,11 +43,12 @@ from hemo_ros.solver.kernels import (
 )
 
 WALL_DOMAIN = 5        # a tube law evaluated outside its domain (Gent limit)
-# smallest |pivot| / column maximum kept by the fixed-order refactorisation: a near-rigid
-# wall leaves a pressure mode controlled only by its compliance (pivots ~3e-14 of the
-# column at a stiffness of 1e12 Pa, test_axisym's Poiseuille case), so the 1D model's 1e-10
-# would re-pivot forever; a poor pivot shows as a stalled iteration, which refactorises
-PIVOT_TOL = 1e-15
+# smallest |pivot| / column maximum kept by the fixed-order refactorisation: 0, only a zero
+# (or NaN) pivot re-pivots. A near-rigid wall leaves a pressure mode controlled only by its
+# compliance, with pivots at round-off level (4e-16 .. 1e-13 of their column in the rigid
+# tests of test_axisym*.py) whatever the order, so any positive bound would re-pivot
+# forever; a poor pivot shows as a stalled iteration, whose damped fallback re-pivots
+PIVOT_TOL = 0.0
 TWO_PI = 2.0 * np.pi
 # reassociation lets the quadrature sums vectorise; no finite-math assumptions (NaN checks)
 FAST = {'reassoc', 'contract'}
@@ -139,6 +140,15 @@ def spatial(x, fe, line, lay, bnd, S, Ub):
         S[iC] = -(qL - (x[iC] - pven) / R2)
 
 
+@njit(cache=True)
+def _wall(x, iR, n_zn, wall, pw, dpdA):
+    """Tube-law pressure and dp/dA at the radii of ``x``; False outside the law's domain."""
+    A = np.empty(n_zn)
+    for b in range(n_zn):
+        A[b] = np.pi * x[iR + b] ** 2
+    return wall_pressure(A, wall[0], wall[1], wall[3], wall[4], wall[2], pw, dpdA)
+
+
 @njit(cache=True, fastmath=FAST)
 def residual(x, x_old, S_old, fe, line, lay, bnd, wall, F, S, pw, dpdA, Ub):
     """Residual F(x) of the step from ``x_old`` into ``F`` (``_residual_jacobian``).
@@ -170,10 +180,7 @@ def residual(x, x_old, S_old, fe, line, lay, bnd, wall, F, S, pw, dpdA, Ub):
             f = dz1[e, q] * (np.pi * (Rn ** 2 - Ro ** 2) / dt)
             for i in range(3):
                 F[iP + tz1[e, i]] += f * psi1[i, q]
-    A = np.empty(n_zn)
-    for b in range(n_zn):
-        A[b] = np.pi * x[iR + b] ** 2
-    ok = wall_pressure(A, wall[0], wall[1], wall[3], wall[4], wall[2], pw, dpdA)
+    ok = _wall(x, iR, n_zn, wall, pw, dpdA)
     for b in range(n_zn):
         F[iR + b] = (x[iP + b] - pw[b]) * (1.0 / (dpdA[b] * TWO_PI * x[iR + b]))
     for d in dirichlet:
@@ -331,15 +338,12 @@ def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
 def step_scale(x_old, lay, wall, scale):
     """Scales of the Newton update test (``AxisymmetricVessel._update_scale``)."""
     _, n_zn, iP, iR, iC, wk, _ = lay[0]
-    A = np.empty(n_zn)
-    for b in range(n_zn):
-        A[b] = np.pi * x_old[iR + b] ** 2
     pw, dpdA = np.empty(n_zn), np.empty(n_zn)
-    wall_pressure(A, wall[0], wall[1], wall[3], wall[4], wall[2], pw, dpdA)
+    _wall(x_old, iR, n_zn, wall, pw, dpdA)
     su = max(_max_abs(x_old[:iP]), 1e-3)
     big = 0.0
     for b in range(n_zn):
-        big = max(big, dpdA[b] * A[b])
+        big = max(big, dpdA[b] * np.pi * x_old[iR + b] ** 2)
     sp = max(_max_abs(x_old[iP:iR]), 1.0, 1e-6 * big)
     sR = np.max(x_old[iR:iC])
     scale[:iP] = su
@@ -429,10 +433,12 @@ def newton_step(x, x_old, S_old, fe, line, lay, bnd, wall, pat, lu, opts, nstate
         it += 1
         for i in range(n):
             x[i] += dx[i]
+        if nrm <= tol or (0.0 < theta < 1.0 and theta / (1.0 - theta) * nrm <= tol):
+            # converged: only S(x), the next step's old-level operator, is needed
+            spatial(x, fe, line, lay, bnd, S, Ub)
+            return (OK if _wall(x, lay[0][3], n_zn, wall, pw, dpdA) else WALL_DOMAIN), it
         if not residual(x, x_old, S_old, fe, line, lay, bnd, wall, F, S, pw, dpdA, Ub):
             return WALL_DOMAIN, it
-        if nrm <= tol or (0.0 < theta < 1.0 and theta / (1.0 - theta) * nrm <= tol):
-            return OK, it
         prev, fresh = nrm, False
         if not reuse:
             if not refactor(x, fe, line, lay, bnd, dpdA, pat, lu, Ub):

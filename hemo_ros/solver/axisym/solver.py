@@ -468,15 +468,15 @@ class AxisymmetricVessel:
     def _damped_newton(self, x: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, int]:
         """Damped Newton, the fallback when the plain iteration stalls.
 
-        A fresh tangent at every iterate and step-length halving until the natural
-        monotonicity test
+        A fresh tangent, pivoted afresh, at every iterate and step-length halving until the
+        natural monotonicity test
         |J^-1 F(x + lam dx)| <= (1 - lam/2) |dx| holds (Deuflhard 2004, Newton Methods for
         Nonlinear Problems, section 3.3). Needed, e.g., for a regularised yield-stress
         (Casson) blood, whose viscosity varies over decades within a step.
         """
         it = 0
         for it in range(1, 3 * self.max_newton + 1):
-            self._refactor(x)
+            self._refactor(x, reorder=True)
             dx = self._kernel.solve(-self._residual(x))
             nrm = float(np.max(np.abs(dx) / scale))
             if not np.isfinite(nrm):
@@ -530,9 +530,12 @@ class AxisymmetricVessel:
         self.outlet = outlet
         self._lu = None
 
-    def _refactor(self, x: np.ndarray) -> None:
-        """Build the tangent at ``x`` and factorise it (compiled, fixed-order sparse LU)."""
-        self._S_last = self._kernel.refactor(x)
+    def _refactor(self, x: np.ndarray, reorder: bool = False) -> None:
+        """Build the tangent at ``x`` and factorise it (compiled, fixed-order sparse LU).
+
+        ``reorder``: pivot afresh on this tangent (SuperLU) rather than in the kept order.
+        """
+        self._S_last = self._kernel.refactor(x, reorder)
         self._lu = self._kernel.lu
         self._lu_fresh, self._lu_dt = True, self.dt
         self.factorizations += 1

@@ -22,9 +22,9 @@ if TYPE_CHECKING:
     from hemo_ros.solver.axisym.solver import AxisymmetricVessel
 
 MASKED_BLOCKS = (0, 1, 2, 3, 4, 9, 10, 11)   # evolution rows: dropped on Dirichlet rows
-# minimum-degree order on A^T + A with a low pivot threshold: 26k entries in L + U on the
-# shipped carotid (COLAMD with the 1D model's 0.1: 41k), so the solves are 1.5x faster
-PERMC_SPEC, PIVOT_THRESHOLD = 'MMD_AT_PLUS_A', 0.01
+# minimum-degree order on A^T + A: 27k entries in L + U on the shipped carotid (COLAMD:
+# 41k), so the solves are 1.5x faster
+PERMC_SPEC, PIVOT_THRESHOLD = 'MMD_AT_PLUS_A', 0.1
 TABLE_TOL = 1e-8        # largest relative error of the viscosity table between its nodes
 
 
@@ -131,11 +131,11 @@ class AxisymStepper:
         self.lu = fixed_order_lu(data, p.indices.astype(np.int64), p.indptr.astype(np.int64),
                                  self.v.n, PIVOT_THRESHOLD, PERMC_SPEC)
 
-    def refactor(self, x: np.ndarray) -> np.ndarray:
-        """Factorise the tangent at ``x``; returns S(x)."""
+    def refactor(self, x: np.ndarray, reorder: bool = False) -> np.ndarray:
+        """Factorise the tangent at ``x`` (with a new pivot order if ``reorder``); S(x)."""
         F, S, data = self.evaluate(x)
         tol = kernels.PIVOT_TOL
-        if self.lu is None or not lu_numeric_tol(data, self.lu, tol):
+        if self.lu is None or reorder or not lu_numeric_tol(data, self.lu, tol):
             self._order(data)
             if not lu_numeric_tol(data, self.lu, tol):
                 raise RuntimeError('axisymmetric model: singular tangent')
