@@ -9,7 +9,8 @@ the carotid's alpha is 3.7. Rows vary the axial elements, the time step, the New
 tolerance and full vs modified Newton. Then the cost of one factorisation with the
 default (COLAMD) ordering and with a banded DOF order (section by section) is shown, and
 the 1D model on the same case. One core: OMP/OPENBLAS threads are set to 1 before numpy
-loads. Run: ``PYTHONPATH=. .venv/bin/python bench/bench_axisym.py``.
+loads. The compiled pieces of the step (hemo_ros.solver.axisym.kernels) are timed next to
+the numpy reference assembly. Run: ``PYTHONPATH=. .venv/bin/python bench/bench_axisym.py``.
 """
 import os
 
@@ -68,14 +69,19 @@ def time_factorisations(case, repeat=200):
             lu = splu(mat, permc_spec=spec)
         res[name] = (time.perf_counter() - t0) / repeat * 1e3
         res[name + ' fill'] = lu.L.nnz + lu.U.nnz
-    t0 = time.perf_counter()
-    for _ in range(repeat):
-        v._residual_jacobian(v.x, jac=True)
-    res['tangent assembly'] = (time.perf_counter() - t0) / repeat * 1e3
-    t0 = time.perf_counter()
-    for _ in range(repeat):
-        v._residual_jacobian(v.x, jac=False)
-    res['residual only'] = (time.perf_counter() - t0) / repeat * 1e3
+    timed = {'numpy residual + tangent (oracle)': lambda: v._residual_jacobian(v.x, jac=True),
+             'numpy residual (oracle)': lambda: v._residual_jacobian(v.x, jac=False),
+             'compiled residual + tangent': lambda: v._kernel.evaluate(v.x),
+             'compiled residual': lambda: v._residual(v.x),
+             'compiled refactorisation': lambda: v._refactor(v.x),
+             'compiled solve': lambda: v._kernel.solve(v.x)}
+    for name, fn in timed.items():
+        fn()
+        t0 = time.perf_counter()
+        for _ in range(repeat):
+            fn()
+        res[name] = (time.perf_counter() - t0) / repeat * 1e3
+    res['compiled LU fill'] = int(v._kernel.lu[4].size + v._kernel.lu[7].size)
     return res
 
 

@@ -14,7 +14,8 @@ Arguments are grouped in tuples built once by
 * ``fe``: 9-node element data (t, tz, 2/h_eta, 2/h_z, eta and weights at the quadrature
   points, phi, dphi/dxi, dphi/dzeta, psi, dpsi, element mass matrices rho phi phi eta),
   the viscosity table (rows ln gd, mu, d mu / d ln gd; empty: Newtonian), the Newtonian
-  viscosity and the density;
+  viscosity, the density and the element matrices of the (linear) pressure term,
+  -int dw/dz p eta;
 * ``line``: line elements along z (tz1, 2/h, weights, psi1, dpsi1) and the section weights;
 * ``lay``: integer layout (n_eta, n_zn, iP, iR, iC, has Windkessel, flow inlet) and index
   arrays (inlet section, outlet section, Dirichlet rows, inlet Dirichlet rows);
@@ -83,7 +84,7 @@ def _line_point(v0, v1, v2, psi1, dpsi1, q, g):
 def spatial(x, fe, line, lay, bnd, S, Ub):
     """Spatial operator S(x) over all evolution rows into ``S`` (``_spatial``)."""
     t, tz, ge, gz, eta, W, phi, dxi, dze, psi, dpsi = fe[:11]
-    tab, mu0, rho = fe[12], fe[13], fe[14]
+    tab, mu0, rho, G = fe[12], fe[13], fe[14], fe[15]
     tz1, g1, dz1, psi1, dpsi1, sw = line
     n_eta, n_zn, iP, iR, iC, wk, _ = lay[0]
     in_nodes, out_nodes = lay[1], lay[2]
@@ -92,7 +93,7 @@ def spatial(x, fe, line, lay, bnd, S, Ub):
     ne, nq = W.shape
     newtonian = tab.shape[1] == 0
     uq, ueq, uzq = np.empty(nq), np.empty(nq), np.empty(nq)
-    f0, f1, f2 = np.empty(nq), np.empty(nq), np.empty(nq)
+    f0, f1 = np.empty(nq), np.empty(nq)
     for e in range(ne):
         for q in range(nq):
             uq[q] = ueq[q] = uzq[q] = 0.0
@@ -109,17 +110,15 @@ def spatial(x, fe, line, lay, bnd, S, Ub):
             ue, uz = ueq[q] * gee, uzq[q] * gze
             Rq = r0 * psi[0, q] + r1 * psi[1, q] + r2 * psi[2, q]
             Rz = (r0 * dpsi[0, q] + r1 * dpsi[1, q] + r2 * dpsi[2, q]) * gze
-            pq = p0 * psi[0, q] + p1 * psi[1, q] + p2 * psi[2, q]
             et, w = eta[e, q], W[e, q]
             mu = mu0 if newtonian else _viscosity(abs(ue) / Rq, tab, mu0)[0]
             adv = uz - et * Rz / Rq * ue
             f0[q] = w * rho * uq[q] * adv * et
             f1[q] = gee * (w * mu * et * ue / Rq ** 2)
-            f2[q] = -gze * w * pq * et
         for i in range(9):
-            acc = 0.0
+            acc = G[e, i, 0] * p0 + G[e, i, 1] * p1 + G[e, i, 2] * p2   # pressure: linear
             for q in range(nq):
-                acc += f0[q] * phi[i, q] + f1[q] * dxi[i, q] + f2[q] * dze[i, q]
+                acc += f0[q] * phi[i, q] + f1[q] * dxi[i, q]
             S[t[e, i]] += acc
     _section_flux(x, n_eta, n_zn, sw, Ub)
     for e in range(tz1.shape[0]):
@@ -202,7 +201,7 @@ def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
     are those of ``AxisymmetricVessel._build_pattern``.
     """
     t, tz, ge, gz, eta, W, phi, dxi, dze, psi, dpsi, Me = fe[:12]
-    tab, mu0, rho = fe[12], fe[13], fe[14]
+    tab, mu0, rho, G = fe[12], fe[13], fe[14], fe[15]
     tz1, g1, dz1, psi1, dpsi1, sw = line
     n_eta, n_zn, iP, iR, iC, wk, flow_inlet = lay[0]
     inlet_dir = lay[4]
@@ -215,7 +214,6 @@ def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
     Ue = np.empty(9)
     Juu = np.empty((9, 9))
     JuR = np.empty((9, 3))
-    Jup = np.empty((9, 3))
     va = np.empty(9)
     vb = np.empty(9)
     for e in range(ne):
@@ -223,7 +221,6 @@ def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
             Ue[i] = x[t[e, i]]
         Juu[:] = 0.0
         JuR[:] = 0.0
-        Jup[:] = 0.0
         r0, r1, r2 = x[iR + tz[e, 0]], x[iR + tz[e, 1]], x[iR + tz[e, 2]]
         gee, gze = ge[e], gz[e]
         for q in range(nq):
@@ -255,12 +252,10 @@ def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
             cR = -c0 * u * ue * et
             kd, kq = gze * cR / Rq, -cR * Rz / Rq ** 2
             ke = gee * (-w * et * ue * (dmu * gd + 2.0 * mu) / Rq ** 3)
-            kp = gze * (-w * et)
             for m in range(3):
                 pm, dm = psi[m, q], dpsi[m, q]
                 for i in range(9):
                     JuR[i, m] += phi[i, q] * (kd * dm + kq * pm) + dxi[i, q] * ke * pm
-                    Jup[i, m] += dze[i, q] * kp * pm
         for i in range(9):
             for j in range(9):
                 k = off[0] + 81 * e + 9 * i + j
@@ -269,7 +264,7 @@ def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
                 k = off[1] + 27 * e + 3 * i + m
                 data[slot[k]] += (th * JuR[i, m]) * mult[k]
                 k = off[2] + 27 * e + 3 * i + m
-                data[slot[k]] += (th * Jup[i, m]) * mult[k]
+                data[slot[k]] += (th * G[e, i, m]) * mult[k]
     # section mass: d/dR (area rate + flux) and d/du (flux through the section weights)
     _section_flux(x, n_eta, n_zn, sw, Ub)
     nu = 3 * n_eta

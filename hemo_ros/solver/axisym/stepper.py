@@ -63,7 +63,9 @@ class AxisymStepper:
         tab, mu0 = blood_table(v)
         self.fe = (i64(m.t), i64(m.tz), f64(2.0 / m.h_eta), f64(2.0 / m.h_z), f64(m.eta_q),
                    f64(m.dx), f64(m.phi), f64(m.dphi_dxi), f64(m.dphi_dzeta), f64(m.psi),
-                   f64(m.dpsi), f64(v._Me), f64(tab), mu0, v.rho)
+                   f64(m.dpsi), f64(v._Me), f64(tab), mu0, v.rho,
+                   f64((2.0 / m.h_z)[:, None, None]
+                       * np.einsum('eq,iq,mq->eim', -m.dx * m.eta_q, m.dphi_dzeta, m.psi)))
         self.line = (i64(m.tz1), f64(2.0 / m.hz1), f64(m.dz1), f64(m.psi1), f64(m.dpsi1),
                      f64(m.section_weights))
         self.lay = ((int(m.n_eta), int(m.n_zn), int(v.iP), int(v.iR), int(v.iC),
