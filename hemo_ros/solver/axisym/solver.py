@@ -23,8 +23,11 @@ scheme conserves volume exactly. Mass uses quadratic line elements along z (Gale
 not integrated by parts; q_h = 2 pi R_h^2 sum_a m_a u_a is continuous). The wall law is
 collocated at the z-nodes. Time: theta-method (theta = 1/2: Crank-Nicolson) on all
 evolution rows; the wall law and the Dirichlet rows hold at the new level. Each step is
-solved by Newton's method with the analytic tangent (checked against finite differences in
-test/test_axisym.py) and one sparse LU (scipy.sparse.linalg.splu) per iteration.
+solved by (modified) Newton's method with the analytic tangent (checked against finite
+differences in test/test_axisym.py). The step runs compiled (:mod:`.kernels`, numba: one call
+per step for the residual, tangent, fixed-order sparse LU and the iteration); the numpy
+assembly here (``_residual_jacobian``) is its reference, checked against it to round-off in
+test/test_kernels_axisym.py.
 
 Blood: any object with ``density`` [kg/m^3] and ``viscosity(shear_rate)`` [Pa s]; the shear
 rate is gamma_dot = |du/dr| = |u_eta| / R at the quadrature points, and the tangent includes
