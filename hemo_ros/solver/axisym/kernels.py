@@ -22,7 +22,7 @@ Arguments are grouped in tuples built once by
 * ``bnd``: per-step boundary values (theta, dt, p_in, p_out, R_ref0, R1, C, R2, p_ven) and
   the inlet nodal velocities g;
 * ``wall``: tube-law form, A_ref, Gent J_m and the step's (p0, k) (``kernels.wall_pressure``);
-* ``pat``: CSC slot and Dirichlet mask of every tangent triplet, block offsets, nnz.
+* ``pat``: CSC slot and Dirichlet mask (0 or 1) of every tangent triplet, block offsets.
 
 Cached like :mod:`hemo_ros.solver.kernels` (``__pycache__`` or numba's user cache).
 """
