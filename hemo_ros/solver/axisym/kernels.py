@@ -51,11 +51,13 @@ WALL_DOMAIN = 5        # a tube law evaluated outside its domain (Gent limit)
 # forever; a poor pivot shows as a stalled iteration, whose damped fallback re-pivots
 PIVOT_TOL = 0.0
 TWO_PI = 2.0 * np.pi
-# reassociation lets the quadrature sums vectorise; no finite-math assumptions (NaN checks)
+# reassociation lets the quadrature sums vectorise; no finite-math assumptions (NaN checks).
+# All kernels use numpy's error model: a division by zero gives inf / NaN, as in the numpy
+# reference, caught by the finiteness test of the update, and divisions need no branch
 FAST = {'reassoc', 'contract'}
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _viscosity(gd, tab, mu0):
     """Mu [Pa s] and d mu / d gd [Pa s^2]: the table, or ``mu0`` if it is empty."""
     if tab.shape[1] == 0:
@@ -63,7 +65,7 @@ def _viscosity(gd, tab, mu0):
     return viscosity_table(gd, tab)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _section_flux(x, n_eta, n_zn, sw, Ub):
     """Ub_b = sum_a m_a u_(b, a) at every z-node into ``Ub``."""
     for b in range(n_zn):
@@ -73,14 +75,14 @@ def _section_flux(x, n_eta, n_zn, sw, Ub):
         Ub[b] = s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _line_point(v0, v1, v2, psi1, dpsi1, q, g):
     """Value and z-derivative of a quadratic line field at point ``q``."""
     return (v0 * psi1[0, q] + v1 * psi1[1, q] + v2 * psi1[2, q],
             (v0 * dpsi1[0, q] + v1 * dpsi1[1, q] + v2 * dpsi1[2, q]) * g)
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, error_model='numpy')
 def spatial(x, fe, line, lay, bnd, S, Ub):
     """Spatial operator S(x) over all evolution rows into ``S`` (``_spatial``)."""
     t, tz, ge, gz, eta, W, phi, dxi, dze, psi, dpsi = fe[:11]
@@ -94,6 +96,7 @@ def spatial(x, fe, line, lay, bnd, S, Ub):
     newtonian = tab.shape[1] == 0
     uq, ueq, uzq = np.empty(nq), np.empty(nq), np.empty(nq)
     f0, f1 = np.empty(nq), np.empty(nq)
+    muq = np.full(nq, mu0)
     for e in range(ne):
         for q in range(nq):
             uq[q] = ueq[q] = uzq[q] = 0.0
@@ -106,15 +109,19 @@ def spatial(x, fe, line, lay, bnd, S, Ub):
         r0, r1, r2 = x[iR + tz[e, 0]], x[iR + tz[e, 1]], x[iR + tz[e, 2]]
         p0, p1, p2 = x[iP + tz[e, 0]], x[iP + tz[e, 1]], x[iP + tz[e, 2]]
         gee, gze = ge[e], gz[e]
-        for q in range(nq):
+        if not newtonian:
+            for q in range(nq):
+                Rq = r0 * psi[0, q] + r1 * psi[1, q] + r2 * psi[2, q]
+                muq[q] = viscosity_table(abs(ueq[q] * gee) / Rq, tab)[0]
+        for q in range(nq):       # no call inside: vectorised
             ue, uz = ueq[q] * gee, uzq[q] * gze
             Rq = r0 * psi[0, q] + r1 * psi[1, q] + r2 * psi[2, q]
             Rz = (r0 * dpsi[0, q] + r1 * dpsi[1, q] + r2 * dpsi[2, q]) * gze
             et, w = eta[e, q], W[e, q]
-            mu = mu0 if newtonian else _viscosity(abs(ue) / Rq, tab, mu0)[0]
-            adv = uz - et * Rz / Rq * ue
+            rinv = 1.0 / Rq
+            adv = uz - et * Rz * rinv * ue
             f0[q] = w * rho * uq[q] * adv * et
-            f1[q] = gee * (w * mu * et * ue / Rq ** 2)
+            f1[q] = gee * (w * muq[q] * et * ue * rinv * rinv)
         for i in range(9):
             acc = G[e, i, 0] * p0 + G[e, i, 1] * p1 + G[e, i, 2] * p2   # pressure: linear
             for q in range(nq):
@@ -139,7 +146,7 @@ def spatial(x, fe, line, lay, bnd, S, Ub):
         S[iC] = -(qL - (x[iC] - pven) / R2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _wall(x, iR, n_zn, wall, pw, dpdA):
     """Tube-law pressure and dp/dA at the radii of ``x``; False outside the law's domain."""
     A = np.empty(n_zn)
@@ -148,7 +155,7 @@ def _wall(x, iR, n_zn, wall, pw, dpdA):
     return wall_pressure(A, wall[0], wall[1], wall[3], wall[4], wall[2], pw, dpdA)
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, error_model='numpy')
 def residual(x, x_old, S_old, fe, line, lay, bnd, wall, F, S, pw, dpdA, Ub):
     """Residual F(x) of the step from ``x_old`` into ``F`` (``_residual_jacobian``).
 
@@ -164,11 +171,14 @@ def residual(x, x_old, S_old, fe, line, lay, bnd, wall, F, S, pw, dpdA, Ub):
     spatial(x, fe, line, lay, bnd, S, Ub)
     for i in range(x.size):
         F[i] = th * S[i] + (1.0 - th) * S_old[i]
+    dU = np.empty(9)
     for e in range(t.shape[0]):
+        for j in range(9):
+            dU[j] = x[t[e, j]] - x_old[t[e, j]]
         for i in range(9):
             acc = 0.0
             for j in range(9):
-                acc += Me[e, i, j] * (x[t[e, j]] - x_old[t[e, j]])
+                acc += Me[e, i, j] * dU[j]
             F[t[e, i]] += acc / dt
     for e in range(tz1.shape[0]):
         for q in range(dz1.shape[1]):
@@ -193,7 +203,7 @@ def residual(x, x_old, S_old, fe, line, lay, bnd, wall, F, S, pw, dpdA, Ub):
     return ok
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, error_model='numpy')
 def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
     """Tangent of ``residual`` at ``x`` in CSC order of the fixed pattern into ``data``.
 
@@ -329,7 +339,7 @@ def tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data):
         data[slot[k]] += (R2 * (C / dt + th / R2)) * mult[k]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def step_scale(x_old, lay, wall, scale):
     """Scales of the Newton update test (``AxisymmetricVessel._update_scale``)."""
     _, n_zn, iP, iR, iC, wk, _ = lay[0]
@@ -348,7 +358,7 @@ def step_scale(x_old, lay, wall, scale):
         scale[iC] = sp
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _scaled_norm(dx, scale):
     """Max |dx| / scale (NaN propagates)."""
     m = 0.0
@@ -359,7 +369,7 @@ def _scaled_norm(dx, scale):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def solve(lu, b, lay):
     """Solve with the factors in ``lu``; the wall rows u = 0 exactly (their row is u itself).
 
@@ -373,7 +383,7 @@ def solve(lu, b, lay):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def refactor(x, fe, line, lay, bnd, dpdA, pat, lu, Ub):
     """Tangent at ``x`` (``dpdA`` of the last residual there) refactorised into ``lu``."""
     data = lu[13]
@@ -381,7 +391,7 @@ def refactor(x, fe, line, lay, bnd, dpdA, pat, lu, Ub):
     return lu_numeric_tol(data, lu, PIVOT_TOL)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def newton_step(x, x_old, S_old, fe, line, lay, bnd, wall, pat, lu, opts, nstate, scale,
                 S, dx):
     """Newton iteration of one step from the committed ``x_old``, starting at ``x``.
