@@ -37,6 +37,22 @@ def block_error(v, a, b):
                for i, j in zip(bounds[:-1], bounds[1:]) if j > i)
 
 
+def compare(v, x):
+    """Errors of the compiled residual, S and tangent of ``v``'s next step at ``x``.
+
+    Residual and S per block (:func:`block_error`); tangent per row, relative to the row's
+    largest entry.
+    """
+    F_ref, J_ref = v._residual_jacobian(x, jac=True)
+    S_ref = v._S_last.copy()
+    F, S, data = v._kernel.evaluate(x)
+    J = csc_matrix((data, v.pattern.indices, v.pattern.indptr), shape=(v.n, v.n))
+    D = abs(J - J_ref).tocsr()
+    row_max = abs(J_ref).max(axis=1).toarray().ravel()
+    err_j = float(np.max(D.max(axis=1).toarray().ravel() / np.maximum(row_max, 1e-300)))
+    return block_error(v, F, F_ref), block_error(v, S, S_ref), err_j
+
+
 @pytest.mark.parametrize('model,tol_f,tol_j', [
     ('newtonian', 1e-12, 1e-12),     # measured 7e-14, 7e-15
     ('carreau', 1e-9, 1e-6),         # table: 2e-11, 4e-8
@@ -46,15 +62,7 @@ def test_compiled_residual_and_tangent_match_numpy(model, tol_f, tol_j):
     rng = np.random.default_rng(1)
     x = v._predict() * (1.0 + 1e-3 * rng.standard_normal(v.n))
     x[v.dirichlet[:v.mesh.n_zn]] = 0.0
-    F_ref, J_ref = v._residual_jacobian(x, jac=True)
-    S_ref = v._S_last.copy()
-    F, S, data = v._kernel.evaluate(x)
-    J = csc_matrix((data, v.pattern.indices, v.pattern.indptr), shape=(v.n, v.n))
-    err_f, err_s = block_error(v, F, F_ref), block_error(v, S, S_ref)
-    # tangent: per row, relative to the row's largest entry
-    D = abs(J - J_ref).tocsr()
-    row_max = abs(J_ref).max(axis=1).toarray().ravel()
-    err_j = float(np.max(D.max(axis=1).toarray().ravel() / np.maximum(row_max, 1e-300)))
+    err_f, err_s, err_j = compare(v, x)
     print(f'{model}: residual {err_f:.2e}, spatial {err_s:.2e}, tangent {err_j:.2e}')
     assert err_f < tol_f and err_s < tol_f
     assert err_j < tol_j
@@ -83,3 +91,41 @@ def test_viscosity_table_accuracy(name):
     exact = v._viscosity(gd, derivative=False)[0]
     approx = np.array([kernels.viscosity_table(g, tab)[0] for g in gd])
     assert np.max(np.abs(approx - exact) / exact) < 1e-7
+
+
+@pytest.mark.parametrize('kind', ['kelvin_voigt', 'sls', 'prony', 'two_layer', 'gent',
+                                  'olufsen'])
+def test_every_wall_law_through_its_step_terms(kind):
+    """The compiled tube law p0 + k f(s) of ``step_terms`` is the law's own ``pressure``."""
+    from hemo_ros.solver.models.wall_presets import wall
+    case = load_case(CASE)
+    spec = (wall(kind) if kind != 'olufsen' else
+            replace(case.vessels[0].wall, kind='olufsen', k1=2.0e6, k2=-2253.0, k3=8.65e4))
+    case = replace(case, vessels=[replace(case.vessels[0], wall=spec)])
+    v = axisym_from_case(case, n_r=4, n_z=4)
+    for _ in range(40):
+        v.step()
+    rng = np.random.default_rng(2)
+    x = v._predict() * (1.0 + 1e-4 * rng.standard_normal(v.n))
+    x[v.dirichlet[:v.mesh.n_zn]] = 0.0
+    assert max(compare(v, x)) < 1e-11
+
+
+def test_pressure_boundaries_at_both_ends():
+    """Traction inlet and outlet (the coupled model's segments), compliant wall."""
+    from hemo_ros.solver.axisym import AxisymmetricMesh, AxisymmetricVessel, PressureBoundary
+    from hemo_ros.solver.models.blood import NewtonianBlood
+    from hemo_ros.solver.models.wall import TubeLaw
+    mesh = AxisymmetricMesh(0.05, 4, 4, grading=2.0)
+    n = mesh.n_zn
+    law = TubeLaw(np.full(n, np.pi * 3e-3 ** 2), np.full(n, 9.33e4), np.full(n, 1.3e4))
+    v = AxisymmetricVessel(mesh, NewtonianBlood(mu=4e-3, density=1060.0), law,
+                           PressureBoundary(lambda t: 1.31e4 + 50.0 * np.sin(6.0 * t)),
+                           PressureBoundary(lambda t: 1.3e4), dt=2e-3,
+                           initial_pressure=1.3e4)
+    for _ in range(30):
+        v.step()
+    rng = np.random.default_rng(3)
+    x = v._predict() * (1.0 + 1e-4 * rng.standard_normal(v.n))
+    x[v.dirichlet] = 0.0
+    assert max(compare(v, x)) < 1e-11
