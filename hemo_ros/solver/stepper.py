@@ -40,16 +40,16 @@ TABLE_NODES_PER_DECADE = 64   # Hermite error ~ (ln 10 / 64)^4 / 384 ~ 4e-9 of m
 TABLE_RANGE = (1.0e-8, 1.0e6)  # shear rates tabulated [1/s]; physiological ones are 1e-2..1e4
 
 
-def viscosity_table(model: BloodModel,
-                    nodes_per_decade: int = TABLE_NODES_PER_DECADE) -> np.ndarray:
+def viscosity_table(model: BloodModel, nodes_per_decade: int = TABLE_NODES_PER_DECADE,
+                    shear_range: tuple[float, float] = TABLE_RANGE) -> np.ndarray:
     """Rows (ln gd, mu, d mu / d ln gd) of ``model`` on a log grid, for ``kernels``.
 
-    The grid starts at the law's ``shear_rate_min`` where it has one (the power law is held
-    constant below it, so the table is exact there too).
+    The grid spans ``shear_range`` [1/s] and starts at the law's ``shear_rate_min`` where it
+    has one (the power law is held constant below it, so the table is exact there too).
     """
-    lo = getattr(model, 'shear_rate_min', TABLE_RANGE[0])
-    decades = np.log10(TABLE_RANGE[1] / lo)
-    lg = np.linspace(np.log(lo), np.log(TABLE_RANGE[1]),
+    lo = getattr(model, 'shear_rate_min', shear_range[0])
+    decades = np.log10(shear_range[1] / lo)
+    lg = np.linspace(np.log(lo), np.log(shear_range[1]),
                      int(np.ceil(decades * nodes_per_decade)) + 1)
     gd = np.exp(lg)
     mu, dmu = model.viscosity_and_derivative(gd)

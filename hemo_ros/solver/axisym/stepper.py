@@ -26,6 +26,9 @@ MASKED_BLOCKS = (0, 1, 2, 3, 4, 9, 10, 11)   # evolution rows: dropped on Dirich
 # 41k), so the solves are 1.5x faster
 PERMC_SPEC, PIVOT_THRESHOLD = 'MMD_AT_PLUS_A', 0.1
 TABLE_TOL = 1e-8        # largest relative error of the viscosity table between its nodes
+# shear rates tabulated [1/s]: below, the first node's value (a regularised law's mu(0) to
+# ~1e-9), above, linear in ln gd; the section's shear rate peaks at ~1e4 in the carotid
+TABLE_RANGE = (1.0e-12, 1.0e9)
 
 
 def blood_table(vessel: 'AxisymmetricVessel') -> tuple[np.ndarray, float]:
@@ -41,7 +44,7 @@ def blood_table(vessel: 'AxisymmetricVessel') -> tuple[np.ndarray, float]:
     if hasattr(blood, 'shear_rate_min'):
         law.shear_rate_min = blood.shear_rate_min
     for per_decade in (64, 128, 256, 512, 1024):
-        tab = viscosity_table(law, per_decade)
+        tab = viscosity_table(law, per_decade, TABLE_RANGE)
         mid = np.exp(0.5 * (tab[0, 1:] + tab[0, :-1]))
         exact = vessel._viscosity(mid, derivative=False)[0]
         approx = np.array([kernels.viscosity_table(g, tab)[0] for g in mid])
