@@ -530,6 +530,12 @@ def lu_numeric(data, lu):
     Returns False if a pivot falls below 1e-10 of its column's largest entry (the fixed
     row order no longer suits the matrix; the caller re-pivots).
     """
+    return lu_numeric_tol(data, lu, 1e-10)
+
+
+@njit(cache=True)
+def lu_numeric_tol(data, lu, pivot_tol):
+    """:func:`lu_numeric` with the smallest accepted |pivot| / column maximum ``pivot_tol``."""
     (from_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
      perm_r, perm_c, w, _) = lu
     n = U_diag.size
@@ -549,7 +555,7 @@ def lu_numeric(data, lu):
                     w[L_rows[s]] -= L_vals[s] * ukj
         piv = w[j]
         w[j] = 0.0
-        if not abs(piv) > 1e-10 * big:
+        if not abs(piv) > pivot_tol * big:
             return False
         U_diag[j] = piv
         for p in range(L_indptr[j], L_indptr[j + 1]):
@@ -587,7 +593,8 @@ def lu_solve(lu, b):
 
 # ------------------------------------------------------------------------ one step
 @njit(cache=True)
-def _max_abs(v):
+def max_abs(v):
+    """max |v_i|; NaN if any entry is NaN."""
     m = 0.0
     for i in range(v.size):
         a = abs(v[i])
@@ -669,7 +676,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
                           fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, work)
             for i in range(n):
                 rs_out[i] = r[i] * row_scale[i]
-            r_norm = _max_abs(rs_out)
+            r_norm = max_abs(rs_out)
             if not (ok and np.isfinite(r_norm)):
                 return NOT_FINITE, it, r_norm
             if r_norm < tol and dx_norm < np.sqrt(tol):
@@ -693,7 +700,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
                 have = True
                 rho_c = np.nan
             dxs = lu_solve(lu, -rs_out)
-            new_dx = _max_abs(dxs)
+            new_dx = max_abs(dxs)
             if not fresh and np.isfinite(dx_norm):
                 rho_c = new_dx / max(dx_norm, 1e-300)
             dx_norm = new_dx
@@ -712,4 +719,4 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
                 return AREA_NONPOSITIVE, it, r_norm
         if status == NOT_CONVERGED and not use_old:
             break
-    return NOT_CONVERGED, max_newton, _max_abs(rs_out)
+    return NOT_CONVERGED, max_newton, max_abs(rs_out)
