@@ -594,7 +594,7 @@ def lu_solve(lu, b):
 # ------------------------------------------------------------------------ one step
 @njit(cache=True)
 def max_abs(v):
-    """max |v_i|; NaN if any entry is NaN."""
+    """Largest |v_i|, or NaN if any entry is NaN."""
     m = 0.0
     for i in range(v.size):
         a = abs(v[i])
