@@ -18,9 +18,18 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
-from scipy.special import jv
 
 _I32 = np.exp(0.75j * np.pi)   # i^(3/2)
+
+
+def bessel_j(order: int, z: np.ndarray) -> np.ndarray:
+    """Bessel function of the first kind J_order(z), complex ``z``.
+
+    ``scipy.special`` is imported on first use: importing it costs about 0.2 s, which every
+    run of the 1D model would otherwise pay at start-up.
+    """
+    from scipy.special import jv
+    return jv(order, z)
 
 
 def womersley_number(radius: float, omega: float, density: float, viscosity: float) -> float:
@@ -31,13 +40,13 @@ def womersley_number(radius: float, omega: float, density: float, viscosity: flo
 def _shape(eta: np.ndarray, alpha: float) -> np.ndarray:
     """1 - J0(Lambda eta)/J0(Lambda), the complex profile of one harmonic."""
     lam = _I32 * alpha
-    return 1.0 - jv(0, lam * np.asarray(eta)) / jv(0, lam)
+    return 1.0 - bessel_j(0, lam * np.asarray(eta)) / bessel_j(0, lam)
 
 
 def _flow_factor(alpha: float) -> complex:
     """1 - 2 J1(Lambda) / (Lambda J0(Lambda)) = mean of :func:`_shape` over the section."""
     lam = _I32 * alpha
-    return 1.0 - 2.0 * jv(1, lam) / (lam * jv(0, lam))
+    return 1.0 - 2.0 * bessel_j(1, lam) / (lam * bessel_j(0, lam))
 
 
 class WomersleyPressureDriven:
@@ -73,7 +82,7 @@ class WomersleyPressureDriven:
     def wall_shear_stress(self, t: float) -> float:
         """tau_w = -mu du/dr at r = R [Pa] (positive for forward flow)."""
         lam = _I32 * self.alpha
-        dudr = self._amp * lam / self.R * jv(1, lam) / jv(0, lam)
+        dudr = self._amp * lam / self.R * bessel_j(1, lam) / bessel_j(0, lam)
         return self.G0 * self.R / 2.0 - self.mu * np.real(dudr * np.exp(1j * self.omega * t))
 
     def flow(self, t: float) -> float:
