@@ -591,6 +591,20 @@ def lu_solve(lu, b):
     return x
 
 
+# ------------------------------------------------------------------------- outputs
+@njit(cache=True)
+def probe_fields(x, nodes, basis):
+    """(p, q, A) at each probe: ``basis`` (nprobes, 3) weights of its element's ``nodes``."""
+    out = np.zeros((nodes.shape[0], 3))
+    for m in range(nodes.shape[0]):
+        for i in range(3):
+            b, w = 3 * nodes[m, i], basis[m, i]
+            out[m, 0] += w * x[b + P_]
+            out[m, 1] += w * x[b + Q_]
+            out[m, 2] += w * x[b + A_]
+    return out
+
+
 # ------------------------------------------------------------------------ one step
 @njit(cache=True)
 def max_abs(v):

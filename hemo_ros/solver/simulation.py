@@ -84,8 +84,8 @@ class Simulation:
         self._pending_resistance: float | None = None
         self.t = 0.0
         self._probes = self._locate_probes()
-        self._probe_nodes = np.array([n for n, _ in self._probes.values()], dtype=int)
-        self._probe_basis = np.array([b for _, b in self._probes.values()])
+        self._probe_nodes = np.array([n for n, _ in self._probes.values()], dtype=np.int64)
+        self._probe_basis = np.array([b for _, b in self._probes.values()], dtype=float)
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -352,9 +352,8 @@ class Simulation:
         """(p, q, A) at every probe, interpolated with the element shape functions."""
         if not self._probes:
             return {}
-        nodes, N = self._probe_nodes, self._probe_basis
-        V = np.einsum('pk,pkf->pf', N, self.x[0:3 * self.mesh.nnodes].reshape(-1, 3)[nodes])
-        return {name: (p, q, A) for name, (A, q, p) in zip(self._probes, V.tolist())}
+        V = kernels.probe_fields(self.x, self._probe_nodes, self._probe_basis)
+        return dict(zip(self._probes, map(tuple, V.tolist())))
 
     def segment_wall_stress(self, name: str) -> np.ndarray:
         """Circumferential wall stress sigma_tt [Pa] at the nodes of vessel ``name``.
