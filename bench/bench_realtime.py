@@ -8,8 +8,9 @@ compiled step, case parsing, stepping, writing the CSV):
   with ``hemo-sim import-openbf`` (dt 1 ms, Crank-Nicolson), 50 beats;
 * the shipped 37-artery (Matthys 2007) case, 10 beats; the shipped ADAN56, 5 beats.
 
-Start-up: ``hemo-sim run`` of one beat of the carotid with numba's cache empty (a fresh
-``NUMBA_CACHE_DIR``: the first start after installing compiles the step) and with it filled.
+Start-up: ``hemo-sim run`` of one beat of the carotid, and ``hemo_node`` on its default case
+until it has stepped 10 ms (its log line ``reached max_sim_time``), each with numba's cache empty
+(a fresh ``NUMBA_CACHE_DIR``: the first start after installing compiles the step) and filled.
 Each figure is the median of ``--repeats`` runs; the CPU model comes from lscpu.
 
 Usage: .venv/bin/python bench/bench_realtime.py [--repeats 3] [--markdown docs/benchmarks.md]
@@ -20,6 +21,7 @@ import argparse
 import os
 from pathlib import Path
 import re
+import signal
 import statistics
 import subprocess
 import sys
@@ -79,14 +81,35 @@ def period_of(case: Path) -> float:
     return load_case(case).inlets[0].period
 
 
-def start_times(case: Path, work: Path, repeats: int) -> tuple[float, float]:
-    """Median wall time of a 1-beat run with numba's cache empty, and with it warm."""
-    cold = []
-    for k in range(repeats):
-        env = dict(os.environ, NUMBA_CACHE_DIR=str(work / f'numba_cold_{k}'))
-        cold.append(run_once(case, 1, work / 'cold.csv', env)[0])
-    warm = [run_once(case, 1, work / 'warm.csv')[0] for _ in range(repeats)]
-    return statistics.median(cold), statistics.median(warm)
+def node_start(env: dict | None = None) -> float:
+    """Wall time from starting ``hemo_node`` (default case) to its first 10 ms stepped."""
+    cmd = [str(HEMO_SIM.with_name('hemo_node')), '--ros-args', '-p', 'max_sim_time:=0.01',
+           '-p', 'realtime:=false']
+    env = dict(env or os.environ, ROS_DOMAIN_ID=str(1 + os.getpid() % 100),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=env)
+    try:
+        for line in proc.stdout:
+            if 'reached max_sim_time' in line:
+                return time.perf_counter() - t0
+        raise RuntimeError('hemo_node ended before stepping 10 ms')
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+
+
+def start_times(case: Path, work: Path, repeats: int) -> dict[str, tuple[float, float]]:
+    """Median wall times (empty numba cache, warm) of a 1-beat run and of a node start."""
+    out = {}
+    for name, start in (('hemo-sim run', lambda env: run_once(case, 1, work / 's.csv', env)[0]),
+                        ('hemo_node', node_start)):
+        cold = [start(dict(os.environ, NUMBA_CACHE_DIR=str(work / f'numba_{name[-3:]}_{k}')))
+                for k in range(repeats)]
+        warm = [start(None) for _ in range(repeats)]
+        out[name] = (statistics.median(cold), statistics.median(warm))
+    return out
 
 
 def main() -> None:
@@ -107,10 +130,12 @@ def main() -> None:
             rows.append((label, beats, f'{sim_s:.2f}', f'{wall:.2f}', f'{sim_s / wall:.2f}x',
                          f'{floor:g}x'))
             print(' | '.join(str(c) for c in rows[-1]), flush=True)
-        cold, warm = start_times(prepare(CASES[0][1], work), work, args.repeats)
-    note = (f'Start-up, `hemo-sim run` of one carotid beat (whole process): first start with an '
-            f'empty numba cache (compiles the step) {cold:.1f} s, warm start {warm:.1f} s. '
-            f'Median of {args.repeats} runs each.')
+        starts = start_times(prepare(CASES[0][1], work), work, args.repeats)
+    (run_cold, run_warm), (node_cold, node_warm) = starts['hemo-sim run'], starts['hemo_node']
+    note = (f'Start-up (median of {args.repeats}; first start = empty numba cache, which '
+            f'compiles the step; `make venv` does that once): `hemo-sim run` of one carotid '
+            f'beat {run_cold:.1f} s first, {run_warm:.1f} s warm; `hemo_node` on its default '
+            f'case to its first 10 ms stepped {node_cold:.1f} s first, {node_warm:.1f} s warm.')
     print(note)
     if args.markdown:
         write_section(args.markdown, 'bench_realtime', 'hemo-sim run, whole process, CN 1 ms',
