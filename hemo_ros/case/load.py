@@ -121,13 +121,20 @@ def _check_keys(data: Any, allowed: Sequence[str], ctx: _Ctx,
     return data
 
 
+def _absent(data: Mapping, key: str, c: _Ctx, default: Any, fix: str) -> bool:
+    """True if ``key`` is absent and has a default; refuses it (with ``fix``) if required."""
+    if key in data:
+        return False
+    if default is _REQUIRED:
+        c.fail('required field is missing', fix)
+    return True
+
+
 def _number(data: Mapping, key: str, ctx: _Ctx, default: Any = _REQUIRED,
             check: Optional[Callable[[float, _Ctx], None]] = None) -> Any:
     """A finite float ``data[key]`` (``default`` if absent), validated by ``check``."""
     c = ctx.sub(key)
-    if key not in data:
-        if default is _REQUIRED:
-            c.fail('required field is missing', f'add {key}: <number>')
+    if _absent(data, key, c, default, f'add {key}: <number>'):
         return default
     value = data[key]
     if isinstance(value, str) and _FLOAT.match(value):
@@ -146,9 +153,7 @@ def _number(data: Mapping, key: str, ctx: _Ctx, default: Any = _REQUIRED,
 def _integer(data: Mapping, key: str, ctx: _Ctx, default: Any = _REQUIRED,
              minimum: int = 1) -> Any:
     c = ctx.sub(key)
-    if key not in data:
-        if default is _REQUIRED:
-            c.fail('required field is missing', f'add {key}: <integer>')
+    if _absent(data, key, c, default, f'add {key}: <integer>'):
         return default
     value = data[key]
     if isinstance(value, bool) or not isinstance(value, int):
@@ -161,9 +166,7 @@ def _integer(data: Mapping, key: str, ctx: _Ctx, default: Any = _REQUIRED,
 def _choice(data: Mapping, key: str, ctx: _Ctx, choices: Sequence[str],
             default: Any = _REQUIRED) -> str:
     c = ctx.sub(key)
-    if key not in data:
-        if default is _REQUIRED:
-            c.fail('required field is missing', f"add {key}: one of {', '.join(choices)}")
+    if _absent(data, key, c, default, f"add {key}: one of {', '.join(choices)}"):
         return default
     value = data[key]
     if value not in choices:
@@ -174,9 +177,7 @@ def _choice(data: Mapping, key: str, ctx: _Ctx, choices: Sequence[str],
 
 def _text(data: Mapping, key: str, ctx: _Ctx, default: Any = _REQUIRED) -> str:
     c = ctx.sub(key)
-    if key not in data:
-        if default is _REQUIRED:
-            c.fail('required field is missing', f'add {key}: <text>')
+    if _absent(data, key, c, default, f'add {key}: <text>'):
         return default
     value = data[key]
     if not isinstance(value, str) or (default is _REQUIRED and not value.strip()):
