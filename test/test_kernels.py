@@ -93,10 +93,11 @@ def test_compiled_lu_solves_like_superlu():
     sim = Simulation(load_case(CASES[0]))
     for _ in range(30):
         sim.step()
-    lu = sim._stepper.lu
-    A = csc_matrix((lu[13], sim._indices, sim._indptr), shape=(sim.ndofs,) * 2)
+    st = sim._stepper
+    lu, n = st.lu, st.reduce[0].size
+    A = csc_matrix((lu[13], st.reduce[1], st.reduce[2]), shape=(n, n))
     assert kernels.lu_numeric(lu[13], lu)
-    b = np.cos(np.arange(sim.ndofs))
+    b = np.cos(np.arange(n))
     np.testing.assert_allclose(kernels.lu_solve(lu, b), spsolve(A, b), rtol=1e-9, atol=1e-12)
 
 

@@ -37,7 +37,7 @@ OK, NOT_CONVERGED, NOT_FINITE, AREA_NONPOSITIVE, PIVOT_LOST = 0, 1, 2, 3, 4
 
 
 # --------------------------------------------------------------------------- tube laws
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def tube_law(A, form, A_ref, p0, k, jm):
     """(p [Pa], dp/dA [Pa/m^2], in domain) of one node's tube law over the step.
 
@@ -64,7 +64,7 @@ def tube_law(A, form, A_ref, p0, k, jm):
             ok)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
     """Nodal pressure [Pa] and dp/dA [Pa/m^2] of the step's tube laws, written in place.
 
@@ -78,28 +78,23 @@ def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
 
 
 # --------------------------------------------------------------------- Galerkin terms
-@njit(cache=True)
-def point_fields(x, fe, F, derivatives=True):
-    """A, dA/dz, q, dq/dz, dp/dz at every quadrature point into ``F`` (5, nelems, nqp).
-
-    Without ``derivatives`` only A and q (rows 0 and 2) are written.
-    """
-    enodes, W, dz, N, dN = fe[0], fe[1], fe[2], fe[3], fe[4]
-    ne, nqp = W.shape
-    for e in range(ne):
-        b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
-        for g in range(nqp):
-            n0, n1, n2 = N[0, g], N[1, g], N[2, g]
-            F[0, e, g] = x[b0] * n0 + x[b1] * n1 + x[b2] * n2
-            F[2, e, g] = x[b0 + 1] * n0 + x[b1 + 1] * n1 + x[b2 + 1] * n2
-            if derivatives:
-                d0, d1, d2 = dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e]
-                F[1, e, g] = x[b0] * d0 + x[b1] * d1 + x[b2] * d2
-                F[3, e, g] = x[b0 + 1] * d0 + x[b1 + 1] * d1 + x[b2 + 1] * d2
-                F[4, e, g] = x[b0 + 2] * d0 + x[b1 + 2] * d1 + x[b2 + 2] * d2
+# The element loops evaluate the fields at each quadrature point from the element's nodal
+# values and reduce at once. Helpers called inside them take scalars only: an array argument
+# (or an array taken out of a tuple) inside a loop costs reference counting, several times
+# the arithmetic (measured on ADAN56).
+@njit(cache=True, error_model='numpy')
+def _trial(v, v_old, tau):
+    """v_old + tau (v - v_old), a nodal value of the trial state (v itself for tau = 1)."""
+    return v if tau == 1.0 else v_old + tau * (v - v_old)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
+def _point(v0, v1, v2, n0, n1, n2, d0, d1, d2):
+    """A field and its z-derivative at a point from its three nodal values."""
+    return v0 * n0 + v1 * n1 + v2 * n2, v0 * d0 + v1 * d1 + v2 * d2
+
+
+@njit(cache=True, error_model='numpy')
 def viscosity_table(gd, tab):
     """Mu [Pa s] and d mu / d gd [Pa s^2] at shear rate ``gd`` from a Hermite table.
 
@@ -125,20 +120,16 @@ def viscosity_table(gd, tab):
     return val, der / gd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _friction_newtonian(k0, k1, A):
-    """K_R = k0 + k1 sqrt(A) [m^2/s], dK/dq = 0 and dK/dA [1/s] (Newtonian blood).
-
-    Scalars only: it runs at every quadrature point, and an array argument of a compiled call
-    costs a reference count each time (4x the cost of the integrand, measured on ADAN56).
-    """
+    """K_R = k0 + k1 sqrt(A) [m^2/s], dK/dq = 0 and dK/dA [1/s] (Newtonian blood)."""
     if k1 == 0.0:
         return k0, 0.0, 0.0
     sA = np.sqrt(A)
     return k0 + k1 * sA, 0.0, 0.5 * k1 / sA
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _friction_shear(q, A, c0, gamma, layer, tab):
     """K_R [m^2/s], dK/dq [1/m] and dK/dA [1/s] of shear-thinning blood at (q, A).
 
@@ -161,83 +152,91 @@ def _friction_shear(q, A, c0, gamma, layer, tab):
     return c * mu, c * dmu * dgd_dq, c * dmu * (-1.5 * gd / A)
 
 
-@njit(cache=True)
-def _add_integrands(F, fe, rho, weight, out, store, keep):
-    """out[:, 0] += weight * dq/dz, out[:, 1] += weight * (momentum spatial terms).
+@njit(cache=True, error_model='numpy')
+def _momentum(A, dA, q, dq, dp, K, d, irho, s_lin, s_quad):
+    """Spatial integrand of the momentum row at a point [m^3/s^2 per m]."""
+    iA = 1.0 / A
+    return (q * iA * (d * (2.0 * dq - q * dA * iA) + K)
+            + A * irho * (dp + (s_lin + s_quad * abs(q)) * q))
 
-    With ``keep`` the unweighted integrands are also written to ``store`` (nelems, 2, nqp).
+
+@njit(cache=True, error_model='numpy')
+def spatial_integrands(x, x_old, tau, fe, rho, out):
+    """Spatial integrands (dq/dz, momentum) at every point of trial state ``tau`` into ``out``.
+
+    ``out`` has shape (nelems, 2, nqp); the trial state is x_old + tau (x - x_old).
     """
+    enodes, W, dz, N, dN = fe[0], fe[1], fe[2], fe[3], fe[4]
     delta, k0, k1, tab, gamma, layer = fe[5], fe[6], fe[7], fe[9], fe[10], fe[11]
     s_lin, s_quad = fe[12], fe[13]
     newtonian = tab.shape[1] == 0
     irho = 1.0 / rho
-    ne, nqp = F.shape[1], F.shape[2]
+    ne, nqp = W.shape
     for e in range(ne):
-        d = delta[e]
+        b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
+        A0, A1, A2 = (_trial(x[b0], x_old[b0], tau), _trial(x[b1], x_old[b1], tau),
+                      _trial(x[b2], x_old[b2], tau))
+        q0, q1, q2 = (_trial(x[b0 + 1], x_old[b0 + 1], tau),
+                      _trial(x[b1 + 1], x_old[b1 + 1], tau),
+                      _trial(x[b2 + 1], x_old[b2 + 1], tau))
+        p0, p1, p2 = (_trial(x[b0 + 2], x_old[b0 + 2], tau),
+                      _trial(x[b1 + 2], x_old[b1 + 2], tau),
+                      _trial(x[b2 + 2], x_old[b2 + 2], tau))
         for g in range(nqp):
-            A, dA, q, dq, dp = F[0, e, g], F[1, e, g], F[2, e, g], F[3, e, g], F[4, e, g]
+            n0, n1, n2 = N[0, g], N[1, g], N[2, g]
+            d0, d1, d2 = dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e]
+            A, dA = _point(A0, A1, A2, n0, n1, n2, d0, d1, d2)
+            q, dq = _point(q0, q1, q2, n0, n1, n2, d0, d1, d2)
+            dp = p0 * d0 + p1 * d1 + p2 * d2
             if newtonian:
                 K = _friction_newtonian(k0[e], k1[e], A)[0]
             else:
                 K = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)[0]
-            iA = 1.0 / A
-            fM = (q * iA * (d * (2.0 * dq - q * dA * iA) + K)
-                  + A * irho * (dp + (s_lin[e] + s_quad[e] * abs(q)) * q))
-            out[e, 0, g] += weight * dq
-            out[e, 1, g] += weight * fM
-            if keep:
-                store[e, 0, g] = dq
-                store[e, 1, g] = fM
+            out[e, 0, g] = dq
+            out[e, 1, g] = _momentum(A, dA, q, dq, dp, K, delta[e], irho, s_lin[e], s_quad[e])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old):
     """Known part of the time-discrete integrands into ``old`` (nelems, 2, nqp).
 
     ``spatial`` holds the spatial integrands at ``x_old`` when ``have_spatial`` (kept from
     the last residual of the previous step, which was evaluated at its converged state);
-    ``F`` (5, nelems, nqp) is scratch space.
+    ``F`` (nelems, 2, nqp) is scratch space.
     """
     a1, a2, w_old = scheme[1], scheme[2], scheme[4]
+    enodes, N = fe[0], fe[3]
     ne, nqp = fe[1].shape
-    old[:] = 0.0
-    if w_old != 0.0:
-        if have_spatial:
-            for e in range(ne):
-                for f in range(2):
-                    for g in range(nqp):
-                        old[e, f, g] = w_old * spatial[e, f, g]
-        else:
-            point_fields(x_old, fe, F)
-            _add_integrands(F, fe, rho, w_old, old, spatial, False)
-    for xs, a in ((x_old, a1), (x_older, a2)):
-        if a != 0.0:
-            point_fields(xs, fe, F, False)
-            for e in range(ne):
-                for g in range(nqp):
-                    old[e, 0, g] += (a / dt) * F[0, e, g]
-                    old[e, 1, g] += (a / dt) * F[2, e, g]
+    if w_old != 0.0 and not have_spatial:
+        spatial_integrands(x_old, x_old, 1.0, fe, rho, F)
+        spatial = F
+    for e in range(ne):
+        b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
+        for g in range(nqp):
+            n0, n1, n2 = N[0, g], N[1, g], N[2, g]
+            o0 = w_old * spatial[e, 0, g] if w_old != 0.0 else 0.0
+            o1 = w_old * spatial[e, 1, g] if w_old != 0.0 else 0.0
+            if a1 != 0.0:
+                o0 += (a1 / dt) * (x_old[b0] * n0 + x_old[b1] * n1 + x_old[b2] * n2)
+                o1 += (a1 / dt) * (x_old[b0 + 1] * n0 + x_old[b1 + 1] * n1
+                                   + x_old[b2 + 1] * n2)
+            if a2 != 0.0:
+                o0 += (a2 / dt) * (x_older[b0] * n0 + x_older[b1] * n1 + x_older[b2] * n2)
+                o1 += (a2 / dt) * (x_older[b0 + 1] * n0 + x_older[b1 + 1] * n1
+                                   + x_older[b2 + 1] * n2)
+            old[e, 0, g] = o0
+            old[e, 1, g] = o1
     return old
 
 
-@njit(cache=True)
-def _trial(x, x_old, tau, out):
-    """x_old + tau (x - x_old) into ``out`` (``x`` itself for tau = 1)."""
-    if tau == 1.0:
-        out[:] = x
-    else:
-        for i in range(x.size):
-            out[i] = x_old[i] + tau * (x[i] - x_old[i])
-
-
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial, F, f, work):
     """Galerkin mass and momentum residuals (nnodes,) each of the time-discrete system.
 
     The integrands at the trial states x_old + tau (x - x_old) of the scheme, added to the
-    old terms, then reduced over each element's quadrature points and scattered. The spatial
-    integrands at ``x`` itself (tau = 1) are written to ``spatial``; ``F``, ``f`` (the shapes
-    of the fields at the points and of ``old``) and ``work`` (ndofs,) are scratch space.
+    old terms and the new-level time derivative, then reduced over each element's
+    quadrature points and scattered. The spatial integrands at ``x`` itself (tau = 1) are
+    written to ``spatial``; ``F`` and ``f`` (the shape of ``old``) are scratch space.
     """
     enodes, W, N = fe[0], fe[1], fe[3]
     ne, nqp = W.shape
@@ -245,27 +244,27 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial
     f[:] = old
     for t in range(taus.size):
         tau = taus[t]
-        if tau == 1.0:
-            point_fields(x, fe, F)
-        else:
-            _trial(x, x_old, tau, work)
-            point_fields(work, fe, F)
-        _add_integrands(F, fe, rho, wts[t], f, spatial, tau == 1.0)
-    if taus[taus.size - 1] != 1.0:
-        point_fields(x, fe, F, False)     # the new-level time derivative terms
+        pts = spatial if tau == 1.0 else F
+        spatial_integrands(x, x_old, tau, fe, rho, pts)
+        for e in range(ne):
+            for g in range(nqp):
+                f[e, 0, g] += wts[t] * pts[e, 0, g]
+                f[e, 1, g] += wts[t] * pts[e, 1, g]
     rm = np.zeros(nnodes)
     rM = np.zeros(nnodes)
     for e in range(ne):
+        b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
         sa0 = sa1 = sa2 = sq0 = sq1 = sq2 = 0.0
         for g in range(nqp):
-            fa = W[e, g] * (f[e, 0, g] + c * F[0, e, g])
-            fq = W[e, g] * (f[e, 1, g] + c * F[2, e, g])
-            sa0 += fa * N[0, g]
-            sa1 += fa * N[1, g]
-            sa2 += fa * N[2, g]
-            sq0 += fq * N[0, g]
-            sq1 += fq * N[1, g]
-            sq2 += fq * N[2, g]
+            n0, n1, n2 = N[0, g], N[1, g], N[2, g]
+            fa = W[e, g] * (f[e, 0, g] + c * (x[b0] * n0 + x[b1] * n1 + x[b2] * n2))
+            fq = W[e, g] * (f[e, 1, g] + c * (x[b0 + 1] * n0 + x[b1 + 1] * n1 + x[b2 + 1] * n2))
+            sa0 += fa * n0
+            sa1 += fa * n1
+            sa2 += fa * n2
+            sq0 += fq * n0
+            sq1 += fq * n1
+            sq2 += fq * n2
         n0, n1, n2 = enodes[e, 0], enodes[e, 1], enodes[e, 2]
         rm[n0] += sa0
         rm[n1] += sa1
@@ -276,14 +275,25 @@ def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial
     return rm, rM
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
+def _momentum_derivatives(A, dA, q, dq, dp, K, dK_dq, dK_dA, d, rho, sl, sq):
+    """Derivatives of the momentum integrand by A, dA/dz, q and dq/dz (by dp/dz: A / rho)."""
+    f_A = (d * (-2.0 * q * dq / A ** 2 + 2.0 * q * q * dA / A ** 3)
+           + (dp + (sl + sq) * q) / rho + q * (dK_dA / A - K / A ** 2))
+    f_dA = -d * q * q / A ** 2
+    f_q = (d * (2.0 * dq / A - 2.0 * q * dA / A ** 2) + (K + q * dK_dq) / A
+           + A * (sl + 2.0 * sq) / rho)
+    return f_A, f_dA, f_q, 2.0 * d * q / A
+
+
+@njit(cache=True, error_model='numpy')
 def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work, F):
     """Tangent of the Galerkin rows in the blocks (mass-A, mass-q, mom-A, mom-q, mom-p).
 
-    ``out`` has shape (5, nelems, 9), local entry i * 3 + j (test i, trial j); ``work``
-    (ndofs,) and ``F`` (5, nelems, nqp) are scratch space.
+    ``out`` has shape (5, nelems, 9), local entry i * 3 + j (test i, trial j); ``work`` and
+    ``F`` are unused scratch space kept for the call signature.
     """
-    W, dz, N, dN, delta, mass_local = fe[1], fe[2], fe[3], fe[4], fe[5], fe[8]
+    enodes, W, dz, N, dN, delta, mass_local = fe[0], fe[1], fe[2], fe[3], fe[4], fe[5], fe[8]
     k0, k1, tab, gamma, layer, s_lin, s_quad = fe[6], fe[7], fe[9], fe[10], fe[11], fe[12], fe[13]
     newtonian = tab.shape[1] == 0
     ne, nqp = W.shape
@@ -291,25 +301,28 @@ def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work, F):
     out[:] = 0.0
     out[0] = c * mass_local
     out[3] = c * mass_local
+    nod = np.empty(9)     # the element's trial nodal values (A, q, p) x 3
     for t in range(taus.size):
-        s = wts[t] * taus[t]
-        _trial(x, x_old, taus[t], work)
-        point_fields(work, fe, F)
+        s, tau = wts[t] * taus[t], taus[t]
         for e in range(ne):
-            d = delta[e]
+            b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
+            for i in range(3):
+                nod[i] = _trial(x[b0 + i], x_old[b0 + i], tau)
+                nod[3 + i] = _trial(x[b1 + i], x_old[b1 + i], tau)
+                nod[6 + i] = _trial(x[b2 + i], x_old[b2 + i], tau)
             for g in range(nqp):
-                A, dA, q, dq, dp = F[0, e, g], F[1, e, g], F[2, e, g], F[3, e, g], F[4, e, g]
+                n0, n1, n2 = N[0, g], N[1, g], N[2, g]
+                d0, d1, d2 = dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e]
+                A, dA = _point(nod[0], nod[3], nod[6], n0, n1, n2, d0, d1, d2)
+                q, dq = _point(nod[1], nod[4], nod[7], n0, n1, n2, d0, d1, d2)
+                dp = nod[2] * d0 + nod[5] * d1 + nod[8] * d2
                 if newtonian:
                     K, dK_dq, dK_dA = _friction_newtonian(k0[e], k1[e], A)
                 else:
                     K, dK_dq, dK_dA = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)
-                sl, sq = s_lin[e], s_quad[e] * abs(q)
-                f_A = (d * (-2.0 * q * dq / A ** 2 + 2.0 * q * q * dA / A ** 3)
-                       + (dp + (sl + sq) * q) / rho + q * (dK_dA / A - K / A ** 2))
-                f_dA = -d * q * q / A ** 2
-                f_q = (d * (2.0 * dq / A - 2.0 * q * dA / A ** 2) + (K + q * dK_dq) / A
-                       + A * (sl + 2.0 * sq) / rho)
-                f_dq = 2.0 * d * q / A
+                f_A, f_dA, f_q, f_dq = _momentum_derivatives(
+                    A, dA, q, dq, dp, K, dK_dq, dK_dA, delta[e], rho, s_lin[e],
+                    s_quad[e] * abs(q))
                 f_dp = A / rho
                 w = s * W[e, g]
                 wz = w * dz[e]
@@ -325,7 +338,7 @@ def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work, F):
 
 
 # ------------------------------------------------------------------- boundary rows
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def characteristic(x, delta, wall, nodes, side, rho):
     """l_A of the characteristic leaving (side +1 at a distal end) or entering, per node.
 
@@ -343,7 +356,7 @@ def characteristic(x, delta, wall, nodes, side, rho):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _kinetic(A, q, rho, total):
     """Rho u^2 / 2 and its derivatives (dA, dq) for total-pressure junctions, else 0."""
     if not total:
@@ -351,7 +364,7 @@ def _kinetic(A, q, rho, total):
     return 0.5 * rho * (q / A) ** 2, -rho * q * q / A ** 3, rho * q / A ** 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def boundary_residual(x, x_old, x_older, inflow, l_in, dt, scheme, bc, rho, r):
     """Write the inlet, outlet, junction and Windkessel rows of ``r`` in place."""
     (inlet_nodes, inlet_vel, wk_nodes, R1, C, R2, pven, pc, res_nodes, res_R1, res_pven,
@@ -389,7 +402,7 @@ def boundary_residual(x, x_old, x_older, inflow, l_in, dt, scheme, bc, rho, r):
         r[n + Q_] = (x[f + P_] + kf) - (x[n + P_] + kn)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def boundary_values(x, inflow, l_in, dt, scheme, bc, rho, out):
     """Tangent entries of the boundary rows, in the order of ``BoundaryRows.rows/cols``."""
     (inlet_nodes, inlet_vel, wk_nodes, R1, C, R2, pven, pc, res_nodes, res_R1, res_pven,
@@ -437,20 +450,25 @@ def boundary_values(x, inflow, l_in, dt, scheme, bc, rho, out):
 
 
 # ------------------------------------------------------------------ global system
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc,
-             wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, work):
+             wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, work, hold_p):
     """Full residual at trial state ``x`` into ``r``; nodal dp/dA into ``dpdA``.
 
-    ``ws`` = (F, f, gal) and ``work`` are scratch space. Returns False where a tube law is
-    evaluated outside its domain.
+    With ``hold_p`` the nodal pressures of ``x`` are first set to their tube laws p = f(A)
+    (in place), so the tube-law rows are exactly zero. ``ws`` = (F, old, gal, f) and
+    ``work`` are scratch space. Returns False where a tube law is evaluated outside its
+    domain.
     """
     nn = dpdA.size
-    rm, rM = galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nn, spatial, ws[0],
-                           ws[3], work)
     A = x[0:3 * nn:3].copy()
     p = np.empty(nn)
     ok = wall_pressure(A, wall[0], wall[1], p0, k, wall[3], p, dpdA)
+    if hold_p:
+        for n in range(nn):
+            x[3 * n + P_] = p[n]
+    rm, rM = galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nn, spatial, ws[0],
+                           ws[3], work)
     sink = fe[14]
     for n in range(nn):
         r[3 * n + A_] = rm[n] + sink[n]
@@ -463,7 +481,7 @@ def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts,
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc, rho,
                 pat, nbnd, gal, work, F, data):
     """Scaled tangent values in CSC order of the fixed pattern, written to ``data``."""
@@ -488,8 +506,41 @@ def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, 
     return data
 
 
+@njit(cache=True, error_model='numpy')
+def fold_pressure(full, red, out):
+    """Tangent with the nodal pressures eliminated (``stepper.eliminate_pressure``) into ``out``.
+
+    ``full`` is the scaled tangent in CSC order; each pressure column p_j enters column A_j
+    times -b_j / a_j of its tube-law row.
+    """
+    src, tgt, fold, a, b = red[3], red[4], red[5], red[6], red[7]
+    out[:] = 0.0
+    for m in range(src.size):
+        v = full[src[m]]
+        j = fold[m]
+        if j >= 0:
+            v *= -full[b[j]] / full[a[j]]
+        out[tgt[m]] += v
+
+
+@njit(cache=True, error_model='numpy')
+def reduced_solve(lu, red, full, rhs, dx):
+    """Newton update ``dx`` (scaled, all dofs) of J dx = ``rhs`` with the tube-law rows of
+    ``rhs`` zero, from the LU of the pressure-eliminated tangent; returns max |dx|."""
+    keep, a, b = red[0], red[6], red[7]
+    y = np.empty(keep.size)
+    for i in range(keep.size):
+        y[i] = rhs[keep[i]]
+    y = lu_solve(lu, y)
+    for i in range(keep.size):
+        dx[keep[i]] = y[i]
+    for j in range(a.size):
+        dx[3 * j + P_] = -full[b[j]] / full[a[j]] * dx[3 * j + A_]
+    return max_abs(dx)
+
+
 # --------------------------------------------------------------- sparse LU (fixed order)
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def lu_symbolic(B_indptr, B_rows, n, capacity):
     """Patterns of L (strictly lower) and U (strictly upper) of B = L U without pivoting.
 
@@ -530,7 +581,7 @@ def lu_symbolic(B_indptr, B_rows, n, capacity):
     return L_indptr, L_rows[:nl].copy(), U_indptr, U_rows[:nu].copy()
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def lu_numeric(data, lu):
     """Refactorise in place: B = Pr A Pc from CSC ``data`` of A, then B = L U.
 
@@ -540,7 +591,7 @@ def lu_numeric(data, lu):
     return lu_numeric_tol(data, lu, 1e-10)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def lu_numeric_tol(data, lu, pivot_tol):
     """:func:`lu_numeric` with the smallest accepted |pivot| / column maximum ``pivot_tol``."""
     (from_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
@@ -572,7 +623,7 @@ def lu_numeric_tol(data, lu, pivot_tol):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def lu_solve(lu, b):
     """Solve A x = b with the factors of ``lu_numeric``."""
     (from_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
@@ -599,7 +650,7 @@ def lu_solve(lu, b):
 
 
 # ------------------------------------------------------------------------- outputs
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def probe_fields(x, nodes, basis):
     """(p, q, A) at each probe: ``basis`` (nprobes, 3) weights of its element's ``nodes``."""
     out = np.zeros((nodes.shape[0], 3))
@@ -613,7 +664,7 @@ def probe_fields(x, nodes, basis):
 
 
 # ------------------------------------------------------------------------ one step
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def max_abs(v):
     """Largest |v_i|, or NaN if any entry is NaN."""
     m = 0.0
@@ -624,7 +675,7 @@ def max_abs(v):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _worth_refactoring(rho_c, r_norm, tol, ndofs):
     """Modified-Newton policy of ``Simulation._worth_refactoring`` (rho_c NaN: fresh)."""
     if np.isnan(rho_c):
@@ -635,7 +686,7 @@ def _worth_refactoring(rho_c, r_norm, tol, ndofs):
     return remaining - 2.0 > 2.0 + ndofs / 900.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho, spatial,
                  have_spatial, F, old):
     """What is frozen over a step: l_A at the ends and non-reflecting outlets, old terms.
@@ -653,11 +704,16 @@ def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho, spa
     return l_end, l_in, old
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, wall, p0, k,
-                ends, node_delta, rho, pat, nbnd, lu, opts, nstate, spatial, ws, x_out,
-                rs_out):
+                ends, node_delta, rho, pat, nbnd, red, full, lu, opts, nstate, spatial, ws,
+                x_out, rs_out):
     """Advance one step from ``x_cur``; the new state goes to ``x_out``.
+
+    The nodal pressures are held on their tube laws at every iterate (``residual`` with
+    ``hold_p``), so the Newton system is solved with them eliminated: ``red`` is the map of
+    ``stepper.eliminate_pressure``, ``full`` the last assembled tangent and ``lu`` the LU
+    of its reduced form.
 
     ``ends`` = (end_nodes, end_side, nonrefl_nodes); ``opts`` = (tol, max_newton, reuse,
     max_tangent_age); ``nstate`` = [LU valid, LU age, contraction rho, factorisations,
@@ -681,6 +737,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
     r = np.empty(n)
     dpdA = np.empty(nn)
     work = np.empty(n)
+    dxs = np.empty(n)
     for attempt in range(2):
         use_old = reuse and attempt == 0
         if not use_old and attempt == 1 and not reuse:
@@ -694,7 +751,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
         status = NOT_CONVERGED
         for it in range(max_newton + 1):
             ok = residual(x, x_cur, x_prev, old, inflow, l_end, l_in, dt, scheme, taus, wts,
-                          fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, work)
+                          fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, work, True)
             for i in range(n):
                 rs_out[i] = r[i] * row_scale[i]
             r_norm = max_abs(rs_out)
@@ -710,9 +767,10 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
                 break
             fresh = (not have) or _worth_refactoring(rho_c, r_norm, tol, n)
             if fresh:
-                data = matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts,
-                                   fe, bc, rho, pat, nbnd, gal, work, F, lu[13])
-                if not lu_numeric(data, lu):
+                matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc,
+                            rho, pat, nbnd, gal, work, F, full)
+                fold_pressure(full, red, lu[13])
+                if not lu_numeric(lu[13], lu):
                     nstate[0] = 0.0
                     return PIVOT_LOST, it, r_norm
                 nstate[0] = 1.0
@@ -720,8 +778,9 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
                 nstate[3] += 1.0
                 have = True
                 rho_c = np.nan
-            dxs = lu_solve(lu, -rs_out)
-            new_dx = max_abs(dxs)
+            for i in range(n):
+                work[i] = -rs_out[i]
+            new_dx = reduced_solve(lu, red, full, work, dxs)
             if not fresh and np.isfinite(dx_norm):
                 rho_c = new_dx / max(dx_norm, 1e-300)
             dx_norm = new_dx

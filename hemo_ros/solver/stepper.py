@@ -6,6 +6,11 @@ and owns the sparse LU: its row and column orders come from one SuperLU factoris
 (COLAMD columns, threshold row pivoting), the symbolic pattern is computed once, and every
 later tangent is refactorised numerically in that order inside the compiled step. If a pivot
 degenerates the order is recomputed from the current tangent.
+
+The factorised system is the tangent with the nodal pressures eliminated
+(:func:`eliminate_pressure`): the compiled step keeps every nodal p on its tube law p = f(A)
+exactly, so each tube-law row only ties dp to dA and folds into the A columns. On ADAN56 this
+takes the LU from 5848 to 3909 unknowns and its fill by about 40 %.
 """
 from __future__ import annotations
 
@@ -16,6 +21,7 @@ from scipy.sparse import csc_matrix
 from scipy.sparse.linalg import splu
 
 from hemo_ros.solver import kernels
+from hemo_ros.solver.kernels import A_, P_
 from hemo_ros.solver.models.blood import BloodModel, blood_from_case
 from hemo_ros.solver.timestepping import TimeScheme
 
@@ -57,6 +63,41 @@ def viscosity_table(model: BloodModel, nodes_per_decade: int = TABLE_NODES_PER_D
     return np.stack([lg, mu, gd * dmu])
 
 
+def eliminate_pressure(indices: np.ndarray, indptr: np.ndarray, n: int, nnodes: int
+                       ) -> tuple[np.ndarray, ...]:
+    """Pattern of the tangent without the nodal pressure rows and columns, and the map to it.
+
+    The tangent (CSC ``indices``, ``indptr``, size ``n``) has at node j the tube-law row
+    a_j dp_j + b_j dA_j = -r_j; with r_j = 0 (p_j = f(A_j) held exactly), dp_j = -(b_j / a_j)
+    dA_j, so column p_j of every other row folds into column A_j. Returns (keep: the kept
+    dofs, reduced CSC indices and indptr, and for each kept entry its source entry ``src``,
+    target ``tgt`` and the node ``fold`` whose pressure column it came from (-1: none); ``a``,
+    ``b``: the entry indices of a_j and b_j per node) as int64 arrays.
+    """
+    rows = np.asarray(indices, dtype=np.int64)
+    cols = np.repeat(np.arange(n), np.diff(indptr))
+    is_p = np.zeros(n, np.bool_)
+    is_p[3 * np.arange(nnodes) + P_] = True
+    in_p_row = is_p[rows]
+    a = np.flatnonzero(in_p_row & (cols == rows))
+    b = np.flatnonzero(in_p_row & (cols == rows - P_ + A_))
+    if a.size != nnodes or b.size != nnodes or in_p_row.sum() != 2 * nnodes:
+        raise RuntimeError('tangent pattern: a tube-law row is not (p, A) of its own node')
+    keep = np.flatnonzero(~is_p)
+    red = np.full(n, -1)
+    red[keep] = np.arange(keep.size)
+    src = np.flatnonzero(~in_p_row)
+    c = cols[src]
+    fold = np.where(is_p[c], c // 3, -1)
+    tcol = red[np.where(is_p[c], c - P_ + A_, c)]
+    nk = keep.size
+    ukeys, tgt = np.unique(tcol * nk + red[rows[src]], return_inverse=True)
+    red_indptr = np.searchsorted(ukeys // nk, np.arange(nk + 1))
+    return tuple(np.ascontiguousarray(v, dtype=np.int64) for v in
+                 (keep, ukeys % nk, red_indptr, src, tgt.ravel(), fold, a[np.argsort(rows[a])],
+                  b[np.argsort(rows[b])]))
+
+
 class CompiledStepper:
     """Kernel arguments of one simulation and the reusable LU of its tangent."""
 
@@ -82,6 +123,8 @@ class CompiledStepper:
                      bnd.nonrefl.nodes.astype(np.int64))
         self.node_delta = np.ascontiguousarray(sim.node_delta, dtype=float)
         self.nbnd = int(bnd.rows.size)
+        self.reduce = eliminate_pressure(sim._indices, sim._indptr, sim.ndofs, sim.mesh.nnodes)
+        self.full = np.zeros(int(sim._nnz))      # the last assembled (scaled) tangent
         # LU valid, LU age, contraction, factorisations, integrands of `spatial` valid
         self.nstate = np.zeros(5)
         self.spatial = np.zeros((op.W.shape[0], 2, op.W.shape[1]))
@@ -109,9 +152,9 @@ class CompiledStepper:
         return viscosity_table(blood_from_case(case.blood)), gamma, layer
 
     def workspace(self) -> tuple[np.ndarray, ...]:
-        """Scratch of the element loops: point fields, old terms, tangent, integrands."""
+        """Scratch of the element loops: trial integrands, old terms, tangent, summed integrands."""
         ne, nqp = self.fe[1].shape
-        return (np.empty((5, ne, nqp)), np.empty((ne, 2, nqp)), np.empty((5, ne, 9)),
+        return (np.empty((ne, 2, nqp)), np.empty((ne, 2, nqp)), np.empty((5, ne, 9)),
                 np.empty((ne, 2, nqp)))
 
     def rescale(self) -> None:
@@ -147,8 +190,8 @@ class CompiledStepper:
             out = kernels.newton_step(x, x_prev, x_prev2, inflow, sim.dt, coef, taus, wts,
                                       self.fe, self.bc, self.wall, p0, k, self.ends,
                                       self.node_delta, self.rho, self._pattern(), self.nbnd,
-                                      self.lu, opts, self.nstate, self.spatial, self.ws,
-                                      x_out, rs_out)
+                                      self.reduce, self.full, self.lu, opts, self.nstate,
+                                      self.spatial, self.ws, x_out, rs_out)
             if out[0] != kernels.PIVOT_LOST:
                 sim.factorisations = int(self.nstate[3])
                 self._spatial_for = x_out
@@ -172,23 +215,27 @@ class CompiledStepper:
                                                 self.wall, self.ends, self.node_delta,
                                                 self.rho, spatial, False, F, old)
         r, dpdA, work = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes), np.empty(sim.ndofs)
-        kernels.residual(x, sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef, taus,
-                         wts, self.fe, self.bc, self.wall, p0, k, self.ends[0], self.rho, r,
-                         dpdA, spatial, ws, work)
+        kernels.residual(x.copy(), sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef,
+                         taus, wts, self.fe, self.bc, self.wall, p0, k, self.ends[0], self.rho,
+                         r, dpdA, spatial, ws, work, False)
         data = kernels.matrix_data(x, sim.x, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
                                    wts, self.fe, self.bc, self.rho, self._pattern(), self.nbnd,
                                    gal, work, F, np.empty(self.sim._nnz))
         return r, dpdA, data
 
     def _factor_order(self, x: np.ndarray, data: np.ndarray | None = None) -> tuple:
-        """Row/column order from SuperLU on a tangent, and the symbolic L, U patterns."""
+        """Row/column order from SuperLU on a reduced tangent, and the symbolic L, U patterns.
+
+        ``data``: the reduced tangent to order; by default the one at ``x``.
+        """
         sim = self.sim
         if data is None:
             ctx = sim._context(sim.t + sim.dt)
             r, dpdA = sim._residual(x, ctx)
-            data = sim._matrix(x, dpdA, ctx).data
+            data = np.empty(self.reduce[1].size)
+            kernels.fold_pressure(sim._matrix(x, dpdA, ctx).data, self.reduce, data)
         self.nstate[0] = 0.0
-        return fixed_order_lu(data, sim._indices, sim._indptr, sim.ndofs)
+        return fixed_order_lu(data, self.reduce[1], self.reduce[2], self.reduce[0].size)
 
 
 def fixed_order_lu(data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int,
