@@ -161,10 +161,13 @@ def _momentum(A, dA, q, dq, dp, K, d, irho, s_lin, s_quad):
 
 
 @njit(cache=True, error_model='numpy')
-def spatial_integrands(x, x_old, tau, fe, rho, out):
-    """Spatial integrands (dq/dz, momentum) at every point of trial state ``tau`` into ``out``.
+def element_rows(x, x_old, old, c, taus, wts, fe, rho, spatial, f, rm, rM):
+    """Galerkin mass and momentum rows into ``rm``, ``rM`` (nnodes,), element by element.
 
-    ``out`` has shape (nelems, 2, nqp); the trial state is x_old + tau (x - x_old).
+    At each quadrature point: the old terms ``old`` (nelems, 2, nqp), the spatial integrands
+    at the trial states x_old + tau (x - x_old) of the scheme (``taus``, ``wts``) and the
+    time derivative ``c`` (A, q) at ``x``, reduced with the element's test functions. The
+    integrands at tau = 1 are written to ``spatial``; ``f`` (the shape of ``old``) is scratch.
     """
     enodes, W, dz, N, dN = fe[0], fe[1], fe[2], fe[3], fe[4]
     delta, k0, k1, tab, gamma, layer = fe[5], fe[6], fe[7], fe[9], fe[10], fe[11]
@@ -172,28 +175,57 @@ def spatial_integrands(x, x_old, tau, fe, rho, out):
     newtonian = tab.shape[1] == 0
     irho = 1.0 / rho
     ne, nqp = W.shape
+    rm[:] = 0.0
+    rM[:] = 0.0
     for e in range(ne):
-        b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
-        A0, A1, A2 = (_trial(x[b0], x_old[b0], tau), _trial(x[b1], x_old[b1], tau),
-                      _trial(x[b2], x_old[b2], tau))
-        q0, q1, q2 = (_trial(x[b0 + 1], x_old[b0 + 1], tau),
-                      _trial(x[b1 + 1], x_old[b1 + 1], tau),
-                      _trial(x[b2 + 1], x_old[b2 + 1], tau))
-        p0, p1, p2 = (_trial(x[b0 + 2], x_old[b0 + 2], tau),
-                      _trial(x[b1 + 2], x_old[b1 + 2], tau),
-                      _trial(x[b2 + 2], x_old[b2 + 2], tau))
+        n0, n1, n2 = enodes[e, 0], enodes[e, 1], enodes[e, 2]
+        b0, b1, b2 = 3 * n0, 3 * n1, 3 * n2
         for g in range(nqp):
-            n0, n1, n2 = N[0, g], N[1, g], N[2, g]
-            d0, d1, d2 = dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e]
-            A, dA = _point(A0, A1, A2, n0, n1, n2, d0, d1, d2)
-            q, dq = _point(q0, q1, q2, n0, n1, n2, d0, d1, d2)
-            dp = p0 * d0 + p1 * d1 + p2 * d2
-            if newtonian:
-                K = _friction_newtonian(k0[e], k1[e], A)[0]
-            else:
-                K = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)[0]
-            out[e, 0, g] = dq
-            out[e, 1, g] = _momentum(A, dA, q, dq, dp, K, delta[e], irho, s_lin[e], s_quad[e])
+            f[e, 0, g] = old[e, 0, g]
+            f[e, 1, g] = old[e, 1, g]
+        for t in range(taus.size):
+            tau, w = taus[t], wts[t]
+            A0, A1, A2 = (_trial(x[b0], x_old[b0], tau), _trial(x[b1], x_old[b1], tau),
+                          _trial(x[b2], x_old[b2], tau))
+            q0, q1, q2 = (_trial(x[b0 + 1], x_old[b0 + 1], tau),
+                          _trial(x[b1 + 1], x_old[b1 + 1], tau),
+                          _trial(x[b2 + 1], x_old[b2 + 1], tau))
+            p0, p1, p2 = (_trial(x[b0 + 2], x_old[b0 + 2], tau),
+                          _trial(x[b1 + 2], x_old[b1 + 2], tau),
+                          _trial(x[b2 + 2], x_old[b2 + 2], tau))
+            for g in range(nqp):
+                h0, h1, h2 = N[0, g], N[1, g], N[2, g]
+                d0, d1, d2 = dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e]
+                A, dA = _point(A0, A1, A2, h0, h1, h2, d0, d1, d2)
+                q, dq = _point(q0, q1, q2, h0, h1, h2, d0, d1, d2)
+                dp = p0 * d0 + p1 * d1 + p2 * d2
+                if newtonian:
+                    K = _friction_newtonian(k0[e], k1[e], A)[0]
+                else:
+                    K = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)[0]
+                fM = _momentum(A, dA, q, dq, dp, K, delta[e], irho, s_lin[e], s_quad[e])
+                f[e, 0, g] += w * dq
+                f[e, 1, g] += w * fM
+                if tau == 1.0:
+                    spatial[e, 0, g] = dq
+                    spatial[e, 1, g] = fM
+        sa0 = sa1 = sa2 = sq0 = sq1 = sq2 = 0.0
+        for g in range(nqp):
+            h0, h1, h2 = N[0, g], N[1, g], N[2, g]
+            fa = W[e, g] * (f[e, 0, g] + c * (x[b0] * h0 + x[b1] * h1 + x[b2] * h2))
+            fq = W[e, g] * (f[e, 1, g] + c * (x[b0 + 1] * h0 + x[b1 + 1] * h1 + x[b2 + 1] * h2))
+            sa0 += fa * h0
+            sa1 += fa * h1
+            sa2 += fa * h2
+            sq0 += fq * h0
+            sq1 += fq * h1
+            sq2 += fq * h2
+        rm[n0] += sa0
+        rm[n1] += sa1
+        rm[n2] += sa2
+        rM[n0] += sq0
+        rM[n1] += sq1
+        rM[n2] += sq2
 
 
 @njit(cache=True, error_model='numpy')
@@ -208,7 +240,10 @@ def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old
     enodes, N = fe[0], fe[3]
     ne, nqp = fe[1].shape
     if w_old != 0.0 and not have_spatial:
-        spatial_integrands(x_old, x_old, 1.0, fe, rho, F)
+        nn = x_old.size // 3
+        one = np.ones(1)
+        element_rows(x_old, x_old, np.zeros_like(F), 0.0, one, one, fe, rho, F,
+                     np.empty_like(F), np.empty(nn), np.empty(nn))
         spatial = F
     for e in range(ne):
         b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
@@ -227,52 +262,6 @@ def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old
             old[e, 0, g] = o0
             old[e, 1, g] = o1
     return old
-
-
-@njit(cache=True, error_model='numpy')
-def galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nnodes, spatial, F, f, work):
-    """Galerkin mass and momentum residuals (nnodes,) each of the time-discrete system.
-
-    The integrands at the trial states x_old + tau (x - x_old) of the scheme, added to the
-    old terms and the new-level time derivative, then reduced over each element's
-    quadrature points and scattered. The spatial integrands at ``x`` itself (tau = 1) are
-    written to ``spatial``; ``F`` and ``f`` (the shape of ``old``) are scratch space.
-    """
-    enodes, W, N = fe[0], fe[1], fe[3]
-    ne, nqp = W.shape
-    c = scheme[0] / dt
-    f[:] = old
-    for t in range(taus.size):
-        tau = taus[t]
-        pts = spatial if tau == 1.0 else F
-        spatial_integrands(x, x_old, tau, fe, rho, pts)
-        for e in range(ne):
-            for g in range(nqp):
-                f[e, 0, g] += wts[t] * pts[e, 0, g]
-                f[e, 1, g] += wts[t] * pts[e, 1, g]
-    rm = np.zeros(nnodes)
-    rM = np.zeros(nnodes)
-    for e in range(ne):
-        b0, b1, b2 = 3 * enodes[e, 0], 3 * enodes[e, 1], 3 * enodes[e, 2]
-        sa0 = sa1 = sa2 = sq0 = sq1 = sq2 = 0.0
-        for g in range(nqp):
-            n0, n1, n2 = N[0, g], N[1, g], N[2, g]
-            fa = W[e, g] * (f[e, 0, g] + c * (x[b0] * n0 + x[b1] * n1 + x[b2] * n2))
-            fq = W[e, g] * (f[e, 1, g] + c * (x[b0 + 1] * n0 + x[b1 + 1] * n1 + x[b2 + 1] * n2))
-            sa0 += fa * n0
-            sa1 += fa * n1
-            sa2 += fa * n2
-            sq0 += fq * n0
-            sq1 += fq * n1
-            sq2 += fq * n2
-        n0, n1, n2 = enodes[e, 0], enodes[e, 1], enodes[e, 2]
-        rm[n0] += sa0
-        rm[n1] += sa1
-        rm[n2] += sa2
-        rM[n0] += sq0
-        rM[n1] += sq1
-        rM[n2] += sq2
-    return rm, rM
 
 
 @njit(cache=True, error_model='numpy')
@@ -456,8 +445,8 @@ def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts,
     """Full residual at trial state ``x`` into ``r``; nodal dp/dA into ``dpdA``.
 
     With ``hold_p`` the nodal pressures of ``x`` are first set to their tube laws p = f(A)
-    (in place), so the tube-law rows are exactly zero. ``ws`` = (F, old, gal, f) and
-    ``work`` are scratch space. Returns False where a tube law is evaluated outside its
+    (in place), so the tube-law rows are exactly zero. ``ws`` = (F, old, gal, f, rm, rM)
+    and ``work`` are scratch space. Returns False where a tube law is evaluated outside its
     domain.
     """
     nn = dpdA.size
@@ -467,8 +456,8 @@ def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts,
     if hold_p:
         for n in range(nn):
             x[3 * n + P_] = p[n]
-    rm, rM = galerkin_rows(x, x_old, old, dt, scheme, taus, wts, fe, rho, nn, spatial, ws[0],
-                           ws[3], work)
+    rm, rM = ws[4], ws[5]
+    element_rows(x, x_old, old, scheme[0] / dt, taus, wts, fe, rho, spatial, ws[3], rm, rM)
     sink = fe[14]
     for n in range(nn):
         r[3 * n + A_] = rm[n] + sink[n]

@@ -152,10 +152,11 @@ class CompiledStepper:
         return viscosity_table(blood_from_case(case.blood)), gamma, layer
 
     def workspace(self) -> tuple[np.ndarray, ...]:
-        """Scratch of the element loops: trial integrands, old terms, tangent, summed integrands."""
+        """Scratch of the element loops: integrands, old terms, tangent, Galerkin rows."""
         ne, nqp = self.fe[1].shape
+        nn = self.node_delta.size
         return (np.empty((ne, 2, nqp)), np.empty((ne, 2, nqp)), np.empty((5, ne, 9)),
-                np.empty((ne, 2, nqp)))
+                np.empty((ne, 2, nqp)), np.empty(nn), np.empty(nn))
 
     def rescale(self) -> None:
         """Drop the pattern scaling and the factorised tangent (after a change of dt)."""
