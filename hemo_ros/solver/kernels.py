@@ -82,13 +82,13 @@ def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
 # values and reduce at once. Helpers called inside them take scalars only: an array argument
 # (or an array taken out of a tuple) inside a loop costs reference counting, several times
 # the arithmetic (measured on ADAN56).
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
 def _trial(v, v_old, tau):
     """v_old + tau (v - v_old), a nodal value of the trial state (v itself for tau = 1)."""
     return v if tau == 1.0 else v_old + tau * (v - v_old)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
 def _point(v0, v1, v2, n0, n1, n2, d0, d1, d2):
     """A field and its z-derivative at a point from its three nodal values."""
     return v0 * n0 + v1 * n1 + v2 * n2, v0 * d0 + v1 * d1 + v2 * d2
@@ -120,7 +120,7 @@ def viscosity_table(gd, tab):
     return val, der / gd
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
 def _friction_newtonian(k0, k1, A):
     """K_R = k0 + k1 sqrt(A) [m^2/s], dK/dq = 0 and dK/dA [1/s] (Newtonian blood)."""
     if k1 == 0.0:
@@ -152,7 +152,7 @@ def _friction_shear(q, A, c0, gamma, layer, tab):
     return c * mu, c * dmu * dgd_dq, c * dmu * (-1.5 * gd / A)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
 def _momentum(A, dA, q, dq, dp, K, d, irho, s_lin, s_quad):
     """Spatial integrand of the momentum row at a point [m^3/s^2 per m]."""
     iA = 1.0 / A
@@ -160,7 +160,7 @@ def _momentum(A, dA, q, dq, dp, K, d, irho, s_lin, s_quad):
             + A * irho * (dp + (s_lin + s_quad * abs(q)) * q))
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
 def element_rows(x, x_old, old, c, taus, wts, fe, rho, spatial, f, rm, rM):
     """Galerkin mass and momentum rows into ``rm``, ``rM`` (nnodes,), element by element.
 
