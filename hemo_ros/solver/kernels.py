@@ -34,10 +34,13 @@ A_, Q_, P_ = 0, 1, 2
 FORM_ROOT, FORM_OLUFSEN, FORM_GENT = 0, 1, 2
 
 OK, NOT_CONVERGED, NOT_FINITE, AREA_NONPOSITIVE, PIVOT_LOST = 0, 1, 2, 3, 4
+# LLVM fast-math flags of the hot loops: fused multiply-adds, reciprocals and reordered sums
+# (round-off only); not 'nnan'/'ninf', so a NaN or inf still reaches the finiteness checks.
+FAST = {'contract', 'arcp', 'reassoc'}
 
 
 # --------------------------------------------------------------------------- tube laws
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def tube_law(A, form, A_ref, p0, k, jm):
     """(p [Pa], dp/dA [Pa/m^2], in domain) of one node's tube law over the step.
 
@@ -64,7 +67,7 @@ def tube_law(A, form, A_ref, p0, k, jm):
             ok)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
     """Nodal pressure [Pa] and dp/dA [Pa/m^2] of the step's tube laws, written in place.
 
@@ -82,13 +85,13 @@ def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
 # values and reduce at once. Helpers called inside them take scalars only: an array argument
 # (or an array taken out of a tuple) inside a loop costs reference counting, several times
 # the arithmetic (measured on ADAN56).
-@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _trial(v, v_old, tau):
     """v_old + tau (v - v_old), a nodal value of the trial state (v itself for tau = 1)."""
     return v if tau == 1.0 else v_old + tau * (v - v_old)
 
 
-@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _point(v0, v1, v2, n0, n1, n2, d0, d1, d2):
     """A field and its z-derivative at a point from its three nodal values."""
     return v0 * n0 + v1 * n1 + v2 * n2, v0 * d0 + v1 * d1 + v2 * d2
@@ -120,7 +123,7 @@ def viscosity_table(gd, tab):
     return val, der / gd
 
 
-@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _friction_newtonian(k0, k1, A):
     """K_R = k0 + k1 sqrt(A) [m^2/s], dK/dq = 0 and dK/dA [1/s] (Newtonian blood)."""
     if k1 == 0.0:
@@ -152,7 +155,7 @@ def _friction_shear(q, A, c0, gamma, layer, tab):
     return c * mu, c * dmu * dgd_dq, c * dmu * (-1.5 * gd / A)
 
 
-@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _momentum(A, dA, q, dq, dp, K, d, irho, s_lin, s_quad):
     """Spatial integrand of the momentum row at a point [m^3/s^2 per m]."""
     iA = 1.0 / A
@@ -160,7 +163,7 @@ def _momentum(A, dA, q, dq, dp, K, d, irho, s_lin, s_quad):
             + A * irho * (dp + (s_lin + s_quad * abs(q)) * q))
 
 
-@njit(cache=True, error_model='numpy', fastmath={'contract', 'arcp', 'reassoc'})
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def element_rows(x, x_old, old, c, taus, wts, fe, rho, spatial, f, rm, rM):
     """Galerkin mass and momentum rows into ``rm``, ``rM`` (nnodes,), element by element.
 
@@ -228,7 +231,7 @@ def element_rows(x, x_old, old, c, taus, wts, fe, rho, spatial, f, rm, rM):
         rM[n2] += sq2
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old):
     """Known part of the time-discrete integrands into ``old`` (nelems, 2, nqp).
 
@@ -264,7 +267,7 @@ def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old
     return old
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _momentum_derivatives(A, dA, q, dq, dp, K, dK_dq, dK_dA, d, rho, sl, sq):
     """Derivatives of the momentum integrand by A, dA/dz, q and dq/dz (by dp/dz: A / rho)."""
     f_A = (d * (-2.0 * q * dq / A ** 2 + 2.0 * q * q * dA / A ** 3)
@@ -275,7 +278,7 @@ def _momentum_derivatives(A, dA, q, dq, dp, K, dK_dq, dK_dA, d, rho, sl, sq):
     return f_A, f_dA, f_q, 2.0 * d * q / A
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work, F):
     """Tangent of the Galerkin rows in the blocks (mass-A, mass-q, mom-A, mom-q, mom-p).
 
@@ -470,7 +473,7 @@ def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts,
     return ok
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc, rho,
                 pat, nbnd, gal, work, F, data):
     """Scaled tangent values in CSC order of the fixed pattern, written to ``data``."""
@@ -495,7 +498,7 @@ def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, 
     return data
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def fold_pressure(full, red, out):
     """Tangent with the nodal pressures eliminated (``stepper.eliminate_pressure``) into ``out``.
 
@@ -517,12 +520,13 @@ def reduced_solve(lu, red, full, rhs, dx):
     """Newton update ``dx`` (scaled, all dofs) of J dx = ``rhs`` with the tube-law rows of
     ``rhs`` zero, from the LU of the pressure-eliminated tangent; returns max |dx|."""
     keep, a, b = red[0], red[6], red[7]
+    perm_r, perm_c = lu[10], lu[11]
     y = np.empty(keep.size)
     for i in range(keep.size):
-        y[i] = rhs[keep[i]]
-    y = lu_solve(lu, y)
+        y[perm_r[i]] = rhs[keep[i]]
+    lu_substitute(lu, y)
     for i in range(keep.size):
-        dx[keep[i]] = y[i]
+        dx[keep[i]] = y[perm_c[i]]
     for j in range(a.size):
         dx[3 * j + P_] = -full[b[j]] / full[a[j]] * dx[3 * j + A_]
     return max_abs(dx)
@@ -580,7 +584,7 @@ def lu_numeric(data, lu):
     return lu_numeric_tol(data, lu, 1e-10)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def lu_numeric_tol(data, lu, pivot_tol):
     """:func:`lu_numeric` with the smallest accepted |pivot| / column maximum ``pivot_tol``."""
     (from_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
@@ -612,15 +616,11 @@ def lu_numeric_tol(data, lu, pivot_tol):
     return True
 
 
-@njit(cache=True, error_model='numpy')
-def lu_solve(lu, b):
-    """Solve A x = b with the factors of ``lu_numeric``."""
-    (from_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
-     perm_r, perm_c, w, _) = lu
-    n = b.size
-    y = np.empty(n)
-    for i in range(n):
-        y[perm_r[i]] = b[i]
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def lu_substitute(lu, y):
+    """Forward and back substitution in place: y <- U^-1 L^-1 y (the permuted system)."""
+    L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag = lu[3:10]
+    n = y.size
     for j in range(n):
         yj = y[j]
         if yj != 0.0:
@@ -632,6 +632,17 @@ def lu_solve(lu, b):
         if yj != 0.0:
             for p in range(U_indptr[j], U_indptr[j + 1]):
                 y[U_rows[p]] -= U_vals[p] * yj
+
+
+@njit(cache=True, error_model='numpy')
+def lu_solve(lu, b):
+    """Solve A x = b with the factors of ``lu_numeric``."""
+    perm_r, perm_c = lu[10], lu[11]
+    n = b.size
+    y = np.empty(n)
+    for i in range(n):
+        y[perm_r[i]] = b[i]
+    lu_substitute(lu, y)
     x = np.empty(n)
     for i in range(n):
         x[i] = y[perm_c[i]]
