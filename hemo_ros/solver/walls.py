@@ -41,6 +41,9 @@ class WallSet:
         for idx, law in self.groups:
             self.A_ref[idx] = law.A_ref
         self.state: list[Any] = [None] * len(self.groups)
+        # groups whose law keeps a history (overrides update_state); the others skip commit
+        self._with_history = [type(law).update_state is not TubeLaw.update_state
+                              for _, law in self.groups]
         self._terms: tuple | None = None     # (dt, the states, (p0, k)) last computed
         self.modulus_scale = np.ones(mesh.nnodes)   # run-time factor on every wall's moduli
         self._kernel: tuple | None = None    # kernel_arrays, shared with the compiled step
@@ -119,8 +122,8 @@ class WallSet:
 
     def commit(self, A: np.ndarray, dt: float) -> None:
         """Update every history after a converged step ending at ``A``."""
-        self.state = [law.update_state(A[idx], s, dt)
-                      for (idx, law), s in zip(self.groups, self.state)]
+        self.state = [law.update_state(A[idx], s, dt) if keeps else s
+                      for (idx, law), s, keeps in zip(self.groups, self.state, self._with_history)]
 
     def stresses(self, A: np.ndarray, p: np.ndarray) -> np.ndarray:
         """Hoop strain [-], sigma_tt and sigma_rr [Pa] (innermost layer, mid-wall) per node.
