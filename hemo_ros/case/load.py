@@ -738,14 +738,23 @@ class _Loader(yaml.SafeLoader):
     """Safe YAML loader that also reads exponent floats without a sign or a point."""
 
 
-_Loader.add_implicit_resolver('tag:yaml.org,2002:float',
-                              re.compile(r'''^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)'''
-                                         r'''[eE][-+]?[0-9]+$'''), list('-+0123456789.'))
+class _FastLoader(getattr(yaml, 'CSafeLoader', yaml.SafeLoader)):
+    """:class:`_Loader` on libyaml's C parser: ~10x faster, but its errors quote no excerpt."""
+
+
+for _loader in (_Loader, _FastLoader):
+    _loader.add_implicit_resolver('tag:yaml.org,2002:float',
+                                  re.compile(r'''^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)'''
+                                             r'''[eE][-+]?[0-9]+$'''), list('-+0123456789.'))
 
 
 def read_yaml(text: str) -> Any:
     """Parse YAML ``text`` safely, reading 7.0e5-style exponent floats as numbers."""
-    return yaml.load(text, Loader=_Loader)
+    try:
+        return yaml.load(text, Loader=_FastLoader)
+    except yaml.YAMLError:
+        # Parse again in pure Python for the error: its message quotes the offending line.
+        return yaml.load(text, Loader=_Loader)
 
 
 def read_yaml_file(path: Path, what: str = 'case file') -> Any:

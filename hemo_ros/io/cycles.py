@@ -9,11 +9,12 @@ from __future__ import annotations
 import dataclasses
 import os
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from hemo_ros.solver.axisym.case import AxisymCycle
+if TYPE_CHECKING:
+    from hemo_ros.solver.axisym.case import AxisymCycle
 
 
 def atomic_savetxt(path: Path, data: np.ndarray, cols: Sequence[str]) -> None:
@@ -47,6 +48,8 @@ def save_cycle(path: Path | str, cycle: AxisymCycle) -> None:
 
 def load_cycle(path: Path | str) -> AxisymCycle:
     """Read a cycle written by :func:`save_cycle`."""
+    # Local import: the axisymmetric package (~0.2 s to import) is not needed for 1D results.
+    from hemo_ros.solver.axisym.case import AxisymCycle
     with np.load(path) as f:
         d = {k: f[k] for k in f.files}
     d['probe_names'] = tuple(str(n) for n in d['probe_names'])

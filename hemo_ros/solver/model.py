@@ -13,7 +13,6 @@ from typing import Any, Optional, Protocol
 import numpy as np
 
 from hemo_ros.case import Case, field_error
-from hemo_ros.solver.coupled import CoupledSimulation
 from hemo_ros.solver.models.blood import blood_from_case
 from hemo_ros.solver.models.wall import WALL_MODELS
 from hemo_ros.solver.simulation import Simulation, StepInfo
@@ -129,5 +128,7 @@ def build_model(case: Case, **kwargs: Any) -> Model:
     """
     check_models(case)
     if any(v.model == 'axisymmetric' for v in case.vessels):
+        # Local import: the axisymmetric package (~0.2 s to import) is needed by such cases only.
+        from hemo_ros.solver.coupled import CoupledSimulation
         return CoupledSimulation(case, **kwargs)
     return Simulation(case)
