@@ -370,9 +370,11 @@ def test_load_case_names_the_file(tmp_path):
 
 def test_load_case_yaml_syntax_error(tmp_path):
     path = tmp_path / 'broken.yaml'
-    path.write_text('name: [unclosed\n')
-    with pytest.raises(ValueError, match=r'broken\.yaml: not valid YAML'):
+    path.write_text('name: x\nvessels: [unclosed\n')
+    with pytest.raises(ValueError, match=r'broken\.yaml: not valid YAML') as err:
         load_case(path)
+    # libyaml parses, but the error comes from the pure-Python parser: it quotes the line.
+    assert 'line 2' in str(err.value) and 'vessels: [unclosed' in str(err.value)
 
 
 def test_missing_case_file(tmp_path):
