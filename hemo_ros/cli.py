@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gc
 from pathlib import Path
 import sys
 from typing import TYPE_CHECKING, Optional, Sequence
@@ -368,6 +369,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of `hemo-sim`; bad input ends with a message and exit status 1."""
+    # The ~100k objects of the imported modules live until exit: frozen, neither the full
+    # collections of a run nor the interpreter's at exit traverse them (~0.1 s saved).
+    gc.freeze()
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

@@ -31,6 +31,7 @@ Topics (relative names, so they can be remapped; SI units)::
 from __future__ import annotations
 
 from functools import partial
+import gc
 import json
 import math
 from pathlib import Path
@@ -590,6 +591,9 @@ def main(args: Optional[list[str]] = None) -> int:
     node, code = None, 0
     try:
         node = HemoNode()
+        # Modules, case and model live as long as the node: frozen, the garbage collector's
+        # full collections (pauses of ~20 ms in the stepping) no longer traverse them.
+        gc.freeze()
         spin_until_signal(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
