@@ -369,16 +369,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of `hemo-sim`; bad input ends with a message and exit status 1."""
-    # The ~100k objects of the imported modules live until exit: frozen, neither the full
-    # collections of a run nor the interpreter's at exit traverse them (~0.1 s saved).
-    gc.freeze()
+    console = argv is None   # the console script; an in-process caller (a test) keeps its gc
+    if console:
+        # The ~100k objects of the imported modules live until exit: frozen, the full
+        # collections of a run and the interpreter's at exit skip them (~0.1 s of a run).
+        gc.freeze()
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError) as exc:
         print(f'hemo-sim: {exc}', file=sys.stderr)
         return 1
-
+    finally:
+        if console:
+            gc.freeze()   # and what the command left: the process ends next (~25 ms)
 
 if __name__ == '__main__':
     sys.exit(main())
