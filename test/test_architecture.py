@@ -6,7 +6,9 @@
   plotting, and never rclpy;
 - the case package (hemo_ros.case.*) imports nothing of the solver;
 - no private (underscore) name is imported from another module;
-- the model names the case schema lists are the ones the solver implements.
+- the model names the case schema lists are the ones the solver implements;
+- starting ``hemo-sim`` or ``hemo_node`` imports no optional part (axisymmetric model, plots,
+  cohorts, ...): those are imported inside the functions that need them.
 """
 from __future__ import annotations
 
@@ -36,11 +38,14 @@ def _is_type_checking(node: ast.If) -> bool:
         isinstance(test, ast.Attribute) and test.attr == 'TYPE_CHECKING')
 
 
-def _imports(tree: ast.AST):
-    """Import nodes of ``tree``, skipping ``if TYPE_CHECKING:`` blocks."""
+def _imports(tree: ast.AST, in_functions: bool = True):
+    """Import nodes of ``tree``, skipping ``if TYPE_CHECKING:`` blocks (and function bodies
+    unless ``in_functions``)."""
     todo = [tree]
     while todo:
         node = todo.pop()
+        if not in_functions and isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
         if isinstance(node, ast.If) and _is_type_checking(node):
             todo.extend(node.orelse)
             continue
@@ -49,11 +54,12 @@ def _imports(tree: ast.AST):
         todo.extend(ast.iter_child_nodes(node))
 
 
-def _edges(name: str) -> list[tuple[str, str, int]]:
-    """(imported module, imported name or '', line) of every import in module ``name``."""
+def _edges(name: str, in_functions: bool = True) -> list[tuple[str, str, int]]:
+    """(imported module, imported name or '', line) of every import in module ``name``
+    (without those inside functions unless ``in_functions``)."""
     path = MODULES[name]
     out = []
-    for node in _imports(ast.parse(path.read_text(), str(path))):
+    for node in _imports(ast.parse(path.read_text(), str(path)), in_functions):
         if isinstance(node, ast.Import):
             out += [(a.name, '', node.lineno) for a in node.names]
             continue
@@ -71,6 +77,23 @@ def _edges(name: str) -> list[tuple[str, str, int]]:
 
 
 EDGES = {name: _edges(name) for name in MODULES}
+
+
+def _loaded_at_start(entry: str) -> set[str]:
+    """Modules (hemo_ros and third-party top-level names) imported by ``import entry``."""
+    top_level = {name: [m for m, _, _ in _edges(name, in_functions=False)] for name in MODULES}
+    loaded, todo = set(), [entry]
+    while todo:
+        name = todo.pop()
+        if name in loaded:
+            continue
+        loaded.add(name)
+        if name in MODULES:
+            parents = [name.rsplit('.', k)[0] for k in range(1, name.count('.') + 1)]
+            todo += parents + top_level[name]
+        else:
+            loaded.add(name.partition('.')[0])
+    return loaded
 
 
 def _graph() -> dict[str, set[str]]:
@@ -151,6 +174,24 @@ def test_no_private_names_across_modules():
            and (imported.startswith('_') or target.rpartition('.')[2].startswith('_')
                 and not target.endswith('__init__'))]
     assert bad == []
+
+
+#: Parts a start of ``hemo-sim`` or ``hemo_node`` does not need; each is imported inside the
+#: functions that use it (the axisymmetric package alone is ~20 ms of a 1D start, matplotlib
+#: ~0.4 s). rclpy and mcap are optional for hemo-sim only.
+OPTIONAL = ('hemo_ros.solver.axisym', 'hemo_ros.solver.coupled', 'hemo_ros.plotting',
+            'hemo_ros.cohort', 'hemo_ros.studies', 'hemo_ros.importers', 'matplotlib', 'dask',
+            'distributed', 'h5py', 'rosbags', 'foxglove', 'websockets')
+
+
+@pytest.mark.parametrize('entry, optional', [
+    ('hemo_ros.cli', OPTIONAL + ('hemo_ros.ros', 'rclpy', 'mcap', 'hemo_ros.io.mcap_log')),
+    ('hemo_ros.ros.node', OPTIONAL),
+])
+def test_entry_points_start_without_optional_parts(entry, optional):
+    loaded = _loaded_at_start(entry)
+    assert {'hemo_ros.solver.simulation', 'numpy', 'yaml'} <= loaded
+    assert sorted(m for m in loaded if any(_within(m, p) for p in optional)) == []
 
 
 def test_schema_names_match_the_solver_registries():
