@@ -17,12 +17,15 @@ venv: $(STAMP)
 # `pip install -e .` builds a PEP 660 editable wheel with the setuptools pinned in requirements.txt
 # (no isolated build env to download), so the console scripts land in .venv/bin; setup.cfg's
 # $base/lib/hemo_ros applies to colcon's setup.py builds only. Editable installs skip data_files:
-# config/ is read from the source tree, not from .venv/share. The last step compiles the
-# solver's numba kernels once into their cache (hemo_ros/solver/__pycache__).
+# config/ is read from the source tree, not from .venv/share. The last steps byte-compile the
+# package (where PYTHONDONTWRITEBYTECODE is set nothing else writes the .pyc files, and every
+# start would compile ~40 modules again: ~0.07 s) and compile the solver's numba kernels once
+# into their cache (both in hemo_ros/**/__pycache__).
 $(STAMP): $(DEPS)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --progress-bar off -r requirements.txt -c constraints.txt
 	$(PIP) install -q --progress-bar off --no-deps --no-build-isolation --use-pep517 -e .
+	$(PY) -m compileall -q hemo_ros
 	$(PY) -m hemo_ros.solver.warmup
 	touch $@
 
