@@ -14,7 +14,6 @@ from hemo_ros.io.cycles import write_cycle_csv
 from hemo_ros.io.vitals import write_vitals_csv
 from hemo_ros.solver.model import Model
 from hemo_ros.solver.runner import CycleRecord, PeriodicResult
-from hemo_ros.solver.scenario import Scenario, load_scenario
 from hemo_ros.solver.vitals import BeatMonitor
 
 
@@ -32,6 +31,7 @@ def cmd_run_scenario(args: argparse.Namespace, with_overrides: Callable[..., Cas
     Exit status: 0 done, 1 bad input (raised as ValueError), 2 a step diverged.
     """
     from hemo_ros.solver.model import build_model
+    from hemo_ros.solver.scenario import Scenario, load_scenario
     from hemo_ros.solver.scenario_player import run_scenario
     from hemo_ros.solver.simulation import SolverDivergence
     if args.duration is None or not args.duration > 0.0:
