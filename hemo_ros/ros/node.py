@@ -592,7 +592,7 @@ def main(args: Optional[list[str]] = None) -> int:
     try:
         node = HemoNode()
         # Modules, case and model live as long as the node: frozen, the garbage collector's
-        # full collections (pauses of ~20 ms in the stepping) no longer traverse them.
+        # full collections (~30 ms pauses of the stepping, 130k objects) no longer traverse them.
         gc.freeze()
         spin_until_signal(node)
     except (KeyboardInterrupt, ExternalShutdownException):
