@@ -372,7 +372,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     console = argv is None   # the console script; an in-process caller (a test) keeps its gc
     if console:
         # The ~100k objects of the imported modules live until exit: frozen, the full
-        # collections of a run and the interpreter's at exit skip them (~0.1 s of a run).
+        # collections of a run and the interpreter's at exit skip them (~0.15 s of a run).
         gc.freeze()
     args = build_parser().parse_args(argv)
     try:
@@ -383,6 +383,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     finally:
         if console:
             gc.freeze()   # and what the command left: the process ends next (~25 ms)
+
 
 if __name__ == '__main__':
     sys.exit(main())

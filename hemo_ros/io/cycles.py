@@ -48,7 +48,7 @@ def save_cycle(path: Path | str, cycle: AxisymCycle) -> None:
 
 def load_cycle(path: Path | str) -> AxisymCycle:
     """Read a cycle written by :func:`save_cycle`."""
-    # Local import: the axisymmetric package (~0.2 s to import) is not needed for 1D results.
+    # Local import: a 1D run does not need the axisymmetric package (~20 ms more to import).
     from hemo_ros.solver.axisym.case import AxisymCycle
     with np.load(path) as f:
         d = {k: f[k] for k in f.files}

@@ -128,7 +128,7 @@ def build_model(case: Case, **kwargs: Any) -> Model:
     """
     check_models(case)
     if any(v.model == 'axisymmetric' for v in case.vessels):
-        # Local import: the axisymmetric package (~0.2 s to import) is needed by such cases only.
+        # Local import: only such cases need the axisymmetric package (~20 ms more to import).
         from hemo_ros.solver.coupled import CoupledSimulation
         return CoupledSimulation(case, **kwargs)
     return Simulation(case)
