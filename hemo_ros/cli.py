@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gc
 from pathlib import Path
 import sys
 from typing import TYPE_CHECKING, Optional, Sequence
@@ -368,12 +369,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of `hemo-sim`; bad input ends with a message and exit status 1."""
+    console = argv is None   # the console script; an in-process caller (a test) keeps its gc
+    if console:
+        # The ~100k objects of the imported modules live until exit: frozen, the full
+        # collections of a run and the interpreter's at exit skip them (~0.15 s of a run).
+        gc.freeze()
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError) as exc:
         print(f'hemo-sim: {exc}', file=sys.stderr)
         return 1
+    finally:
+        if console:
+            gc.freeze()   # and what the command left: the process ends next (~25 ms)
 
 
 if __name__ == '__main__':
