@@ -23,6 +23,8 @@ hemo_node:
     qos_depth: 10            # history depth of publishers and subscriptions
     solver_nice: 0           # nice value of the solver thread [-20, 19]; 0 = unchanged;
                              # below 0 (favoured on a busy machine) needs root/CAP_SYS_NICE
+    pacing_lead_s: 0.02      # steps run in bursts until this far ahead of the wall clock [s],
+                             # then sleep (fewer cold wake-ups); samples leave <= this early
     publish_wall_stress: false  # true: segments/<name>/hoop_stress [Pa] per node (1D segments)
     settle: true             # run to the periodic state as fast as possible before publishing
     scenario: ''             # scenario YAML (docs/scenarios.md); '' = none. Live: scenario/action

@@ -80,6 +80,8 @@ _CHECKS = {
     'start_delay_s': (lambda v: 0.0 <= v <= 600.0, 'start_delay_s must be in [0, 600] s'),
     'qos_depth': (lambda v: 1 <= v <= 1000, 'qos_depth must be in [1, 1000]'),
     'solver_nice': (lambda v: -20 <= v <= 19, 'solver_nice must be in [-20, 19] (0: unchanged)'),
+    'pacing_lead_s': (lambda v: 0.0 <= v <= 1.0,
+                      'pacing_lead_s must be in [0, 1] s (0: sleep after every step)'),
     'heart_rate_scale': (lambda v: 0.25 <= v <= 4.0, 'heart_rate_scale must be in [0.25, 4]'),
     'flow_scale': (lambda v: 0.0 <= v <= 5.0, 'flow_scale must be in [0, 5]'),
     'resistance_scale': (lambda v: 0.1 <= v <= 10.0, 'resistance_scale must be in [0.1, 10]'),
@@ -186,7 +188,8 @@ class HemoNode(Node):
                               ('probes', ''), ('qos_depth', 10), ('settle', True),
                               ('mcap_chunk_interval_s', 1.0), ('mcap_max_duration_s', 0.0),
                               ('mcap_max_size_mb', 0.0), ('foxglove_port', 0),
-                              ('foxglove_host', '127.0.0.1'), ('solver_nice', 0)):
+                              ('foxglove_host', '127.0.0.1'), ('solver_nice', 0),
+                              ('pacing_lead_s', 0.02)):
             self.declare_parameter(name, default, ro)
         for name, default in (('heart_rate_scale', 1.0), ('flow_scale', 1.0),
                               ('resistance_scale', 1.0), ('inlet_timeout_s', 0.5),
@@ -225,6 +228,7 @@ class HemoNode(Node):
         self.segment_rate = self.publish_rate / self._seg_every
         config = RunnerConfig(realtime=self.realtime, publish_every=every,
                               fields_every=self._seg_every, nice=int(self._p('solver_nice')),
+                              lead_s=float(self._p('pacing_lead_s')),
                               rate_factor=float(self._p('rate_factor')),
                               max_sim_time=float(self._p('max_sim_time')),
                               inlet_timeout_s=float(self._p('inlet_timeout_s')),

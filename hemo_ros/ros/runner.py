@@ -11,10 +11,16 @@ callback only encodes and queues a frame: the messages are sent in the slack bef
 deadlines (the ``idle`` callback), so a large frame does not make its step late.
 
 Pacing (``realtime``): step k is due at ``anchor + k dt / rate_factor`` on ``time.monotonic``.
-The thread sleeps until the next deadline; a step finishing after its deadline is an overrun
-and the following steps run without sleeping until the schedule is met again (catch-up). If
-the lag exceeds ``max_lag_s`` the schedule is re-anchored and a resync counted. Nothing here
-imports rclpy.
+Steps run back to back until the last one finished ``lead_s`` or more ahead of its deadline;
+then the thread sends what is queued and sleeps until it is only ``lead_s / 2`` ahead, a
+cushion against being woken late (e.g. while another thread holds the GIL, up to the 5 ms
+switch interval). The steps of such a burst
+run with warm caches: on a virtual machine a step started straight after a sleep costs 2-5x a
+step that follows another (measured on this project's 2-vCPU KVM development machine). Outputs
+are published as computed, so a sample leaves at most ``lead_s`` before its time stamp. A step
+finishing after its deadline is an overrun and the following steps run without sleeping until
+the schedule is met again (catch-up). If the lag exceeds ``max_lag_s`` the schedule is
+re-anchored and a resync counted. Nothing here imports rclpy.
 """
 from __future__ import annotations
 
@@ -67,6 +73,10 @@ class RunnerConfig:
         Segment fields (and wall stress, axisymmetric outputs) go into every this many frames
         only, counted from the first; the others carry empty dicts (a node publishing segment
         arrays at a fraction of the probe rate saves copying them).
+    lead_s : float
+        How far ahead of its deadline a finished step must be before the thread sleeps [s],
+        until it is ``lead_s / 2`` ahead: steps run in bursts of about ``lead_s / 2`` of
+        simulated time (0: sleep after every step until its deadline).
     """
 
     realtime: bool = True
@@ -81,6 +91,7 @@ class RunnerConfig:
     wall_stress: bool = False
     nice: int = 0
     fields_every: int = 1
+    lead_s: float = 0.0
 
 
 @dataclass
@@ -298,8 +309,8 @@ class SolverRunner:
                         self._stats.resyncs += 1
                     self._log('warn', f'solver fell {t_end - deadline:.3f} s behind real time; '
                                       'schedule re-anchored')
-            else:
-                self._use_slack(deadline)
+            elif deadline - t_end >= cfg.lead_s:
+                self._use_slack(deadline - 0.5 * cfg.lead_s)
 
     def _use_slack(self, deadline: float) -> None:
         """Give the slack before ``deadline`` to the idle callback, then sleep until it."""
