@@ -57,6 +57,30 @@ def test_realtime_never_runs_ahead_of_the_wall_clock():
     assert runner.stats().steps == 300
 
 
+def test_pacing_lead_runs_steps_in_bursts_never_more_than_the_lead_ahead():
+    """With lead_s the thread sleeps once per burst, and no frame leaves lead_s before its time."""
+    lead, dt = 0.02, 1e-3
+    published, sleeps = [], []
+    sim = FakeSimulation(dt=dt)
+    runner = SolverRunner(sim, RunnerConfig(realtime=True, publish_every=5, max_sim_time=0.3,
+                                            lead_s=lead),
+                          lambda frame: published.append((time.monotonic(), frame.step)),
+                          lambda level, text: None, idle=sleeps.append)
+    t0 = time.monotonic()
+    runner.start()
+    _wait_finished(runner, 10.0)
+    runner.stop()
+    elapsed = time.monotonic() - t0
+    assert runner.stats().steps == 300
+    # one sleep per burst of ~lead/2 of simulated time (15 for 0.3 s), not one per step (300);
+    # the bound leaves room for a few extra sleeps after a late wake-up on a busy machine
+    assert len(sleeps) <= 0.3 / (0.5 * lead) + 15
+    assert elapsed >= 0.3 - lead - 1e-3
+    t_first = published[0][0]       # frame 0 goes out as the run starts, at its own time
+    early = [step * dt - (t - t_first) for t, step in published]
+    assert max(early) <= lead + 2e-3, f'a frame left {max(early):.4f} s before its time'
+
+
 def test_slow_publisher_counts_overruns_and_catches_up():
     sim = FakeSimulation(dt=1e-3)
     frames = []
