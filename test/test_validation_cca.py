@@ -86,7 +86,8 @@ def test_profile_choice_changes_the_carotid_waveform(carotid_reference):
     assert err9.pressure <= 0.02 and err9.flow <= 0.05
     assert err9.pressure <= 0.006 and err9.flow <= 0.004        # regression of what we reach
     _assert_shift(err9)
-    np.testing.assert_allclose(t9, t2)
+    # the same steps: sample times agree but for the sum of dt (1e-13 s after a few beats)
+    np.testing.assert_allclose(t9, t2, rtol=1e-7, atol=1e-9)
     dp = np.sqrt(np.mean((p9 - p2) ** 2)) / np.mean(p2)
     dq = np.sqrt(np.mean((q9 - q2) ** 2)) / np.max(np.abs(q2))
     print(f'gamma 9 vs 2: p {100 * dp:.3f} %, q {100 * dq:.3f} %; vs 3D p '

@@ -517,8 +517,11 @@ def fold_pressure(full, red, out):
 
 @njit(cache=True, error_model='numpy')
 def reduced_solve(lu, red, full, rhs, dx):
-    """Newton update ``dx`` (scaled, all dofs) of J dx = ``rhs`` with the tube-law rows of
-    ``rhs`` zero, from the LU of the pressure-eliminated tangent; returns max |dx|."""
+    """Newton update ``dx`` (scaled, all dofs) of J dx = ``rhs``; returns max |dx|.
+
+    The tube-law rows of ``rhs`` are zero (pressures held on their laws): the kept dofs come
+    from the LU of the pressure-eliminated tangent, each dp_j = -(b_j / a_j) dA_j.
+    """
     keep, a, b = red[0], red[6], red[7]
     perm_r, perm_c = lu[10], lu[11]
     y = np.empty(keep.size)
