@@ -39,6 +39,8 @@ from hemo_ros.plotting import MMHG, plt, save_figure  # noqa: E402
 from hemo_ros.solver import build_model  # noqa: E402
 from hemo_ros.solver.axisym.carotid import LENGTH, carotid_vessel, run_cycles  # noqa: E402
 from hemo_ros.solver.runner import run_periodic  # noqa: E402
+
+PERIODIC_TOL = 1e-6   # relative beat-to-beat change that ends each run
 from hemo_ros.validation import BOILEAU_LAGS, boileau_errors  # noqa: E402
 
 CASES = ROOT / 'config' / 'cases'
@@ -75,7 +77,12 @@ def _ref(rel: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def shipped(case_name: str, sites: dict, label: str, dt=None, axisymmetric=(),
             case=None) -> Run:
-    """The shipped case ``case_name`` (or ``case``) run to a periodic state (tolerance 1e-4)."""
+    """The shipped case ``case_name`` (or ``case``) run to a periodic state (tolerance 1e-6).
+
+    At 1e-4 the scores still depended on the beat the run stopped at by up to 0.02 percentage
+    points (seen between two builds whose steps agree to 1e-5 of the pulse); at 1e-6 they do
+    not.
+    """
     case = load_case(CASES / f'{case_name}.yaml') if case is None else case
     if dt is not None:
         case = dataclasses.replace(case, solver=dataclasses.replace(case.solver, dt=dt))
@@ -84,7 +91,7 @@ def shipped(case_name: str, sites: dict, label: str, dt=None, axisymmetric=(),
             dataclasses.replace(v, model='axisymmetric') if v.name in axisymmetric else v
             for v in case.vessels))
     t0 = time.perf_counter()
-    res = run_periodic(build_model(case), tol=1e-4, cycles=40)
+    res = run_periodic(build_model(case), tol=PERIODIC_TOL, cycles=60)
     waves = {}
     for site, (probe, *_rest) in sites.items():
         v = res.last.values[:, res.probe_names.index(probe)]
