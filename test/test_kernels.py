@@ -101,6 +101,27 @@ def test_compiled_lu_solves_like_superlu():
     np.testing.assert_allclose(kernels.lu_solve(lu, b), spsolve(A, b), rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.parametrize('path', [CASES[0], next(p for p in CASES if p.stem == 'adan56')],
+                         ids=lambda p: p.stem)
+def test_newton_update_with_pressures_eliminated_solves_the_full_tangent(path):
+    """The reduced LU's update (kept dofs, then dp_j = -(b_j / a_j) dA_j) solves J dx = rhs of
+    the full scaled tangent when the tube-law rows of rhs are zero, as in every iteration."""
+    sim = Simulation(load_case(path))
+    for _ in range(30):
+        sim.step()
+    st = sim._stepper
+    assert kernels.lu_numeric(st.lu[13], st.lu)
+    J = csc_matrix((st.full, sim._indices, sim._indptr), shape=(sim.ndofs,) * 2)
+    rhs = np.cos(np.arange(sim.ndofs))
+    rhs[2:3 * sim.mesh.nnodes:3] = 0.0                   # tube-law rows (p dofs)
+    dx = np.empty(sim.ndofs)
+    norm = kernels.reduced_solve(st.lu, st.reduce, st.full, rhs, dx)
+    ref = spsolve(J, rhs)
+    np.testing.assert_allclose(dx, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+    assert norm == np.abs(dx).max()
+    assert st.reduce[0].size == sim.ndofs - sim.mesh.nnodes     # one unknown per node fewer
+
+
 @pytest.mark.parametrize('scheme', ['theta', 'bdf2', 'galerkin'])
 def test_old_terms_kept_from_the_last_residual_equal_fresh_ones(scheme):
     """The integrands kept from the previous step's converged residual are the fresh ones."""
