@@ -279,11 +279,10 @@ def _momentum_derivatives(A, dA, q, dq, dp, K, dK_dq, dK_dA, d, rho, sl, sq):
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST)
-def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out, work, F):
+def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out):
     """Tangent of the Galerkin rows in the blocks (mass-A, mass-q, mom-A, mom-q, mom-p).
 
-    ``out`` has shape (5, nelems, 9), local entry i * 3 + j (test i, trial j); ``work`` and
-    ``F`` are unused scratch space kept for the call signature.
+    ``out`` has shape (5, nelems, 9), local entry i * 3 + j (test i, trial j).
     """
     enodes, W, dz, N, dN, delta, mass_local = fe[0], fe[1], fe[2], fe[3], fe[4], fe[5], fe[8]
     k0, k1, tab, gamma, layer, s_lin, s_quad = fe[6], fe[7], fe[9], fe[10], fe[11], fe[12], fe[13]
@@ -444,13 +443,12 @@ def boundary_values(x, inflow, l_in, dt, scheme, bc, rho, out):
 # ------------------------------------------------------------------ global system
 @njit(cache=True, error_model='numpy')
 def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc,
-             wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, work, hold_p):
+             wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, hold_p):
     """Full residual at trial state ``x`` into ``r``; nodal dp/dA into ``dpdA``.
 
     With ``hold_p`` the nodal pressures of ``x`` are first set to their tube laws p = f(A)
-    (in place), so the tube-law rows are exactly zero. ``ws`` = (F, old, gal, f, rm, rM)
-    and ``work`` are scratch space. Returns False where a tube law is evaluated outside its
-    domain.
+    (in place), so the tube-law rows are exactly zero. ``ws`` = (F, old, gal, f, rm, rM) is
+    scratch space. Returns False where a tube law is evaluated outside its domain.
     """
     nn = dpdA.size
     A = x[0:3 * nn:3].copy()
@@ -475,10 +473,10 @@ def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts,
 
 @njit(cache=True, error_model='numpy', fastmath=FAST)
 def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc, rho,
-                pat, nbnd, gal, work, F, data):
+                pat, nbnd, gal, data):
     """Scaled tangent values in CSC order of the fixed pattern, written to ``data``."""
     mass_end, mass_end_idx, coo_to_csc, entry_scale, nnz = pat[0], pat[1], pat[2], pat[3], pat[4]
-    galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, gal, work, F)
+    galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, gal)
     flat = gal.ravel()
     for m in range(mass_end.size):
         flat[mass_end[m]] *= l_end[mass_end_idx[m]]
@@ -739,7 +737,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
     tol, max_newton, reuse, max_age = opts[0], int(opts[1]), opts[2] != 0.0, opts[3]
     r = np.empty(n)
     dpdA = np.empty(nn)
-    work = np.empty(n)
+    rhs = np.empty(n)
     dxs = np.empty(n)
     for attempt in range(2):
         use_old = reuse and attempt == 0
@@ -754,7 +752,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
         status = NOT_CONVERGED
         for it in range(max_newton + 1):
             ok = residual(x, x_cur, x_prev, old, inflow, l_end, l_in, dt, scheme, taus, wts,
-                          fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, work, True)
+                          fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, True)
             for i in range(n):
                 rs_out[i] = r[i] * row_scale[i]
             r_norm = max_abs(rs_out)
@@ -771,7 +769,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
             fresh = (not have) or _worth_refactoring(rho_c, r_norm, tol, n)
             if fresh:
                 matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc,
-                            rho, pat, nbnd, gal, work, F, full)
+                            rho, pat, nbnd, gal, full)
                 fold_pressure(full, red, lu[13])
                 if not lu_numeric(lu[13], lu):
                     nstate[0] = 0.0
@@ -782,8 +780,8 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
                 have = True
                 rho_c = np.nan
             for i in range(n):
-                work[i] = -rs_out[i]
-            new_dx = reduced_solve(lu, red, full, work, dxs)
+                rhs[i] = -rs_out[i]
+            new_dx = reduced_solve(lu, red, full, rhs, dxs)
             if not fresh and np.isfinite(dx_norm):
                 rho_c = new_dx / max(dx_norm, 1e-300)
             dx_norm = new_dx

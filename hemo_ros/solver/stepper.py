@@ -215,13 +215,13 @@ class CompiledStepper:
         l_end, l_in, old = kernels.frozen_terms(sim.x, sim._x_prev, sim.dt, coef, self.fe,
                                                 self.wall, self.ends, self.node_delta,
                                                 self.rho, spatial, False, F, old)
-        r, dpdA, work = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes), np.empty(sim.ndofs)
+        r, dpdA = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes)
         kernels.residual(x.copy(), sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef,
                          taus, wts, self.fe, self.bc, self.wall, p0, k, self.ends[0], self.rho,
-                         r, dpdA, spatial, ws, work, False)
+                         r, dpdA, spatial, ws, False)
         data = kernels.matrix_data(x, sim.x, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
                                    wts, self.fe, self.bc, self.rho, self._pattern(), self.nbnd,
-                                   gal, work, F, np.empty(self.sim._nnz))
+                                   gal, np.empty(self.sim._nnz))
         return r, dpdA, data
 
     def _factor_order(self, x: np.ndarray, data: np.ndarray | None = None) -> tuple:
