@@ -15,9 +15,11 @@ Prints:
    ``inlet/flow`` message to the first ``segments/<inlet>/flow`` array carrying that flow.
 
 Run: ``.venv/bin/python bench/bench_node.py [--case PATH] [--seconds S]``; the node's ADAN56
-target is measured with ``--case config/cases/adan56_live.yaml --seconds 40``.
+target is measured with ``--case config/cases/adan56_live.yaml --seconds 40``, the axisymmetric
+carotid at its default mesh with ``--case config/cases/common_carotid.yaml --axisymmetric cca``.
 """
 import argparse
+import dataclasses
 import os
 from pathlib import Path
 import sys
@@ -33,9 +35,10 @@ from sensor_msgs.msg import FluidPressure  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 
 from hemo_ros.case import load_case  # noqa: E402
+from hemo_ros.case.dump import dump_case  # noqa: E402
 from hemo_ros.ros import qos  # noqa: E402
 from hemo_ros.ros.node import resolve_case, topic_token  # noqa: E402
-from hemo_ros.solver.simulation import Simulation  # noqa: E402
+from hemo_ros.solver.model import build_model  # noqa: E402
 
 from ros_helpers import Listener, NodeProcess, diagnostics_values  # noqa: E402
 
@@ -50,7 +53,7 @@ def cpu_model():
 
 def offline_headroom(case_path, sim_seconds=1.0):
     """CPU seconds per simulated second of stepping the case in this process (no ROS)."""
-    sim = Simulation(load_case(case_path))
+    sim = build_model(load_case(case_path))
     sim.step()                                   # first step: imports, caches
     n = max(1, round(sim_seconds / sim.dt))
     t0 = time.process_time()
@@ -149,6 +152,21 @@ def inlet_latency(listener, pub, flow_topic, repeats=20):
     return np.array(out)
 
 
+def axisymmetric_variant(case_path, vessels):
+    """A copy of the case with ``vessels`` on the axisymmetric model, in the temp folder."""
+    case = load_case(case_path)
+    unknown = set(vessels) - {v.name for v in case.vessels}
+    if unknown:
+        raise SystemExit(f'--axisymmetric: {sorted(unknown)} not in {case_path.name}')
+    case = dataclasses.replace(case, vessels=tuple(
+        dataclasses.replace(v, model='axisymmetric') if v.name in vessels else v
+        for v in case.vessels))
+    tmp = Path(os.environ.get('TMPDIR', '/tmp'))
+    out = tmp / f'{case_path.stem}_axisymmetric_{os.getpid()}.yaml'
+    dump_case(case, out)
+    return out
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--case', default='', help='case file (default: the shipped default)')
@@ -157,10 +175,16 @@ def main():
                         help='solver_nice of the node (e.g. -10; below 0 needs root)')
     parser.add_argument('--mcap', default='', help='also log to this MCAP file (mcap_path)')
     parser.add_argument('--markdown', help='write the table into this page (docs/benchmarks.md)')
+    parser.add_argument('--axisymmetric', nargs='+', default=(), metavar='VESSEL',
+                        help='run these vessels with the axisymmetric model (the coupled model '
+                             'at the default mesh, e.g. the carotid: --case '
+                             'config/cases/common_carotid.yaml --axisymmetric cca)')
     args = parser.parse_args()
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     case_path = resolve_case(args.case)
+    if args.axisymmetric:
+        case_path = axisymmetric_variant(case_path, args.axisymmetric)
     per_sim_s, sim = offline_headroom(case_path)
     print(f'case {case_path.name}: {len(sim.segment_names)} segments, dt = {sim.dt:g} s '
           f'({sim.case.solver.time_scheme}); {cpu_model()}')
