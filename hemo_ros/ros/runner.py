@@ -14,13 +14,13 @@ Pacing (``realtime``): step k is due at ``anchor + k dt / rate_factor`` on ``tim
 Steps run back to back until the last one finished ``lead_s`` or more ahead of its deadline;
 then the thread sends what is queued and sleeps until it is only ``lead_s / 2`` ahead, a
 cushion against being woken late (e.g. while another thread holds the GIL, up to the 5 ms
-switch interval). The steps of such a burst
-run with warm caches: on a virtual machine a step started straight after a sleep costs 2-5x a
-step that follows another (measured on this project's 2-vCPU KVM development machine). Outputs
-are published as computed, so a sample leaves at most ``lead_s`` before its time stamp. A step
-finishing after its deadline is an overrun and the following steps run without sleeping until
-the schedule is met again (catch-up). If the lag exceeds ``max_lag_s`` the schedule is
-re-anchored and a resync counted. Nothing here imports rclpy.
+switch interval). The steps of such a burst run with warm caches: on a virtual machine a step
+started straight after a sleep costs 1.3-5x one that follows another (``bench/bench_wakeup.py``
+on the 2-vCPU KVM development machine). Outputs are published as computed, so a sample leaves
+at most ``lead_s`` before its time stamp. A step finishing after its deadline is an overrun and
+the following steps run without sleeping until the schedule is met again (catch-up). If the
+lag exceeds ``max_lag_s`` the schedule is re-anchored and a resync counted. Nothing here
+imports rclpy.
 """
 from __future__ import annotations
 
