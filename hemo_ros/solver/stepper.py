@@ -216,7 +216,7 @@ class CompiledStepper:
                                                 self.wall, self.ends, self.node_delta,
                                                 self.rho, spatial, False, F, old)
         r, dpdA = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes)
-        kernels.residual(x.copy(), sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef,
+        kernels.residual(x, sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef,
                          taus, wts, self.fe, self.bc, self.wall, p0, k, self.ends[0], self.rho,
                          r, dpdA, spatial, ws, False)
         data = kernels.matrix_data(x, sim.x, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
