@@ -21,14 +21,18 @@ Arguments are grouped in tuples of arrays built once by
 * ``lu``: permuted pattern, L and U storage (numeric values overwritten in place) and the
   last assembled tangent (CSC data of A).
 
-Compiled with numba (``cache=True``): the machine code is cached in ``__pycache__`` next to
-this file, or, where the installed package is not writable, in numba's user-wide cache
-(``~/.cache/numba``; ``NUMBA_CACHE_DIR`` overrides both), so only the first start compiles.
+A run calls the entry points through :mod:`hemo_ros.solver.aot`: machine code compiled ahead
+of time from this file by ``make venv``, loaded without importing numba. Otherwise (and in the
+tests that call single kernels) numba compiles them on first use (:mod:`hemo_ros.solver.jit`,
+``cache=True``): the machine code is cached in ``__pycache__`` next to this file, or, where the
+installed package is not writable, in numba's user-wide cache (``~/.cache/numba``;
+``NUMBA_CACHE_DIR`` overrides both), so only the first start compiles.
 """
 from __future__ import annotations
 
-from numba import njit
 import numpy as np
+
+from hemo_ros.solver.jit import njit
 
 A_, Q_, P_ = 0, 1, 2
 FORM_ROOT, FORM_OLUFSEN, FORM_GENT = 0, 1, 2

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.sparse import csc_matrix
 
 from hemo_ros.case import Case
-from hemo_ros.solver import kernels
+from hemo_ros.solver import aot, kernels
 from hemo_ros.solver.assembly import GalerkinOperator
 from hemo_ros.solver.conditions import BoundaryRows
 from hemo_ros.solver.elements import ElementLineP2
@@ -91,6 +91,7 @@ class Simulation:
         self._probes = self._locate_probes()
         self._probe_nodes = np.array([n for n, _ in self._probes.values()], dtype=np.int64)
         self._probe_basis = np.array([b for _, b in self._probes.values()], dtype=float)
+        self._probe_fields = aot.Checked('probe_fields', kernels.probe_fields)
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -368,7 +369,7 @@ class Simulation:
         """(p, q, A) at every probe, interpolated with the element shape functions."""
         if not self._probes:
             return {}
-        V = kernels.probe_fields(self.x, self._probe_nodes, self._probe_basis)
+        V = self._probe_fields(self.x, self._probe_nodes, self._probe_basis)
         return dict(zip(self._probes, map(tuple, V.tolist())))
 
     def segment_wall_stress(self, name: str) -> np.ndarray:

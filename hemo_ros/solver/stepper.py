@@ -20,7 +20,7 @@ import numpy as np
 from scipy.sparse import csc_matrix
 from scipy.sparse.linalg import splu
 
-from hemo_ros.solver import kernels
+from hemo_ros.solver import aot, kernels
 from hemo_ros.solver.kernels import A_, P_
 from hemo_ros.solver.models.blood import BloodModel, blood_from_case
 from hemo_ros.solver.timestepping import TimeScheme
@@ -32,6 +32,8 @@ if TYPE_CHECKING:
 # column's largest entry. On the scaled system this cuts ADAN56's LU fill from 85k to 55k
 # (the default 1.0 pivots for size alone); solve residuals stay ~1e-16.
 PIVOT_THRESHOLD = 0.1
+FOLD_PRESSURE = aot.Checked('fold_pressure', kernels.fold_pressure)
+LU_SYMBOLIC = aot.Checked('lu_symbolic', kernels.lu_symbolic)
 
 
 def scheme_arrays(scheme: TimeScheme) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -134,6 +136,7 @@ class CompiledStepper:
         self._scheme: tuple = (None, None)     # last time scheme and its arrays
         self.pat: tuple | None = None
         self._opts: tuple = (None, None)
+        self._newton_step = aot.Checked('newton_step', kernels.newton_step)
 
     @staticmethod
     def _rheology(sim: 'Simulation') -> tuple[np.ndarray, ...]:
@@ -188,7 +191,7 @@ class CompiledStepper:
         for _ in range(3):
             if self.lu is None:
                 self.lu = self._factor_order(x)
-            out = kernels.newton_step(x, x_prev, x_prev2, inflow, sim.dt, coef, taus, wts,
+            out = self._newton_step(x, x_prev, x_prev2, inflow, sim.dt, coef, taus, wts,
                                       self.fe, self.bc, self.wall, p0, k, self.ends,
                                       self.node_delta, self.rho, self._pattern(), self.nbnd,
                                       self.reduce, self.full, self.lu, opts, self.nstate,
@@ -234,7 +237,7 @@ class CompiledStepper:
             ctx = sim._context(sim.t + sim.dt)
             r, dpdA = sim._residual(x, ctx)
             data = np.empty(self.reduce[1].size)
-            kernels.fold_pressure(sim._matrix(x, dpdA, ctx).data, self.reduce, data)
+            FOLD_PRESSURE(sim._matrix(x, dpdA, ctx).data, self.reduce, data)
         self.nstate[0] = 0.0
         return fixed_order_lu(data, self.reduce[1], self.reduce[2], self.reduce[0].size)
 
@@ -259,7 +262,7 @@ def fixed_order_lu(data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n:
     B_indptr = np.searchsorted(bcol[order], np.arange(n + 1)).astype(np.int64)
     B_rows = brow[order].astype(np.int64)
     capacity = 8 * (lu.L.nnz + lu.U.nnz) + n
-    L_ip, L_rows, U_ip, U_rows = kernels.lu_symbolic(B_indptr, B_rows, n, capacity)
+    L_ip, L_rows, U_ip, U_rows = LU_SYMBOLIC(B_indptr, B_rows, n, capacity)
     if L_rows.size == 0 and U_rows.size == 0 and n > 1:
         raise RuntimeError('symbolic LU failed: structurally zero pivot')
     return (order.astype(np.int64), B_indptr, B_rows, L_ip, L_rows, np.zeros(L_rows.size),

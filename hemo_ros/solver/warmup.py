@@ -1,22 +1,28 @@
 """Compile the solver's kernels once, so that later runs start without a pause.
 
 ``python -m hemo_ros.solver.warmup`` (run by ``make venv`` after installing) steps a tiny case:
-numba compiles every kernel of the 1D step on the first run and writes its cache, and later
-processes only load it.
+numba compiles every kernel of the 1D step (writing its cache), then the entry points are
+compiled ahead of time (:mod:`hemo_ros.solver.aot`) for the arguments of that step, so that
+later processes load machine code without importing numba.
 """
 from __future__ import annotations
 
+import os
+import tempfile
 import time
+from pathlib import Path
+from typing import Optional
 
 from hemo_ros.case import Blood, Case, Inlet, Outlet, Probe, Profile, Vessel, Wall
+from hemo_ros.solver import aot
 from hemo_ros.solver.simulation import Simulation
 
 
 def warm_up() -> float:
-    """Compile (first run) or load from numba's cache every kernel of the step; seconds taken.
+    """Step a tiny case once (loading or compiling what runs it); seconds taken.
 
-    Steps two vessels in series (a junction, a Windkessel outlet, a probe) so that later
-    simulations start without a pause. ``make venv`` runs it once after installing.
+    Two vessels in series (a junction, a Windkessel outlet, a probe), so that every entry
+    point of the step is called.
     """
     t0 = time.perf_counter()
     wall = Wall(E=4e5, thickness=1e-3)
@@ -31,5 +37,43 @@ def warm_up() -> float:
     return time.perf_counter() - t0
 
 
+def build_ahead_of_time(folder: Optional[Path] = None) -> Path:
+    """Compile the step's entry points with the argument types of :func:`warm_up`'s step.
+
+    Built in a scratch folder and moved into place, so a process that has the old module
+    loaded keeps a valid mapping. Returns the module's path.
+    """
+    samples: dict[str, tuple] = {}
+    call = aot.Checked.__call__
+
+    def record(self: aot.Checked, *args: object) -> object:
+        samples.setdefault(self.name, args)
+        return call(self, *args)
+
+    aot.Checked.__call__ = record
+    try:
+        warm_up()
+    finally:
+        aot.Checked.__call__ = call
+    folder = folder or next(f for f in aot.locations() if aot._writable(f))
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        built = aot.build(samples, Path(tmp))
+        for path in (built, built.with_name(f'{aot.MODULE}.json')):
+            os.replace(path, folder / path.name)
+    return folder / built.name
+
+
+def main() -> None:
+    t0 = time.perf_counter()
+    try:
+        path = build_ahead_of_time()
+        print(f'hemo_ros: compiled step ready in {time.perf_counter() - t0:.1f} s ({path})')
+    except Exception as exc:   # no C compiler, read-only install: the JIT cache serves
+        print(f'hemo_ros: the ahead-of-time step was not built ({type(exc).__name__}: {exc}); '
+              f'runs use numba\'s cached JIT instead')
+        print(f'hemo_ros: compiled step ready in {warm_up():.1f} s')
+
+
 if __name__ == '__main__':
-    print(f'hemo_ros: compiled step ready in {warm_up():.1f} s')
+    main()

@@ -24,11 +24,11 @@ Arguments are grouped in tuples built once by
 * ``wall``: tube-law form, A_ref, Gent J_m and the step's (p0, k) (``kernels.wall_pressure``);
 * ``pat``: CSC slot and Dirichlet mask (0 or 1) of every tangent triplet, block offsets.
 
-Cached like :mod:`hemo_ros.solver.kernels` (``__pycache__`` or numba's user cache).
+Compiled on first use and cached like the JIT of :mod:`hemo_ros.solver.kernels`
+(:mod:`hemo_ros.solver.jit`; ``__pycache__`` or numba's user cache).
 """
 from __future__ import annotations
 
-from numba import njit
 import numpy as np
 
 from hemo_ros.solver.kernels import (
@@ -42,6 +42,7 @@ from hemo_ros.solver.kernels import (
     viscosity_table,
     wall_pressure,
 )
+from hemo_ros.solver.jit import njit
 
 WALL_DOMAIN = 5        # a tube law evaluated outside its domain (Gent limit)
 # smallest |pivot| / column maximum kept by the fixed-order refactorisation: 0, only a zero
