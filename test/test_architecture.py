@@ -178,10 +178,11 @@ def test_no_private_names_across_modules():
 
 #: Parts a start of ``hemo-sim`` or ``hemo_node`` does not need; each is imported inside the
 #: functions that use it (the axisymmetric package alone is ~20 ms of a 1D start, matplotlib
-#: ~0.4 s). rclpy and mcap are optional for hemo-sim only.
+#: ~0.4 s, numba ~0.2 s: imported by the first kernel run on the JIT, hemo_ros.solver.jit).
+#: rclpy and mcap are optional for hemo-sim only.
 OPTIONAL = ('hemo_ros.solver.axisym', 'hemo_ros.solver.coupled', 'hemo_ros.plotting',
             'hemo_ros.cohort', 'hemo_ros.studies', 'hemo_ros.importers', 'matplotlib', 'dask',
-            'distributed', 'h5py', 'rosbags', 'foxglove', 'websockets')
+            'distributed', 'h5py', 'rosbags', 'foxglove', 'websockets', 'numba', 'llvmlite')
 
 
 @pytest.mark.parametrize('entry, optional', [

@@ -20,16 +20,16 @@ import importlib.machinery
 import importlib.util
 import json
 import os
+from pathlib import Path
 import platform
 import sys
-from pathlib import Path
 from typing import Any, Callable, Optional
 
 import numpy as np
 
 MODULE = '_step_aot'
 HERE = Path(__file__).resolve().parent
-SOURCES = (HERE / 'kernels.py', HERE / 'jit.py', Path(__file__).resolve())
+SOURCES = (HERE / 'kernels.py',)
 # entry point -> positions of the arguments that change from call to call (checked at every
 # call); the others are checked again only when a different object is passed
 ENTRY_POINTS = {
@@ -41,7 +41,7 @@ ENTRY_POINTS = {
 
 
 def fingerprint() -> str:
-    """Hash of what the module must match: kernel sources, numba and Python, CPU flags."""
+    """Hash of what the module must match: the kernels' source, numba and Python, CPU flags."""
     from importlib.metadata import version
     h = hashlib.sha256()
     for path in SOURCES:
@@ -78,6 +78,11 @@ def spec(value: Any) -> Any:
 
 def _as_tuples(v: Any) -> Any:
     return tuple(_as_tuples(x) for x in v) if isinstance(v, list) else v
+
+
+def default_folder() -> Path:
+    """Where :func:`build` writes: the package if writable, else the user cache."""
+    return next(f for f in locations() if _writable(f))
 
 
 def locations() -> list[Path]:
@@ -133,6 +138,7 @@ class Checked:
         self._ids: Optional[tuple] = None
 
     def __call__(self, *args: Any) -> Any:
+        """Call the compiled module if it takes ``args``, else the JIT."""
         return self.select(args)(*args)
 
     def select(self, args: tuple) -> Callable:
@@ -167,7 +173,7 @@ def build(samples: dict[str, tuple], folder: Optional[Path] = None) -> Path:
 
     from hemo_ros.solver import jit
     jit.compile_all()
-    folder = folder or next(f for f in locations() if _writable(f))
+    folder = folder or default_folder()
     folder.mkdir(parents=True, exist_ok=True)
     cc = CC(MODULE)
     cc.output_dir = str(folder)

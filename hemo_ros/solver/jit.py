@@ -25,6 +25,7 @@ class Deferred:
         functools.update_wrapper(self, func)
 
     def __call__(self, *args: Any) -> Any:
+        """Compile (or load) every kernel, then call this one."""
         return compiled(self)(*args)
 
 

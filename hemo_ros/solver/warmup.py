@@ -8,9 +8,9 @@ later processes load machine code without importing numba.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import tempfile
 import time
-from pathlib import Path
 from typing import Optional
 
 from hemo_ros.case import Blood, Case, Inlet, Outlet, Probe, Profile, Vessel, Wall
@@ -55,7 +55,7 @@ def build_ahead_of_time(folder: Optional[Path] = None) -> Path:
         warm_up()
     finally:
         aot.Checked.__call__ = call
-    folder = folder or next(f for f in aot.locations() if aot._writable(f))
+    folder = folder or aot.default_folder()
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         built = aot.build(samples, Path(tmp))
@@ -65,6 +65,7 @@ def build_ahead_of_time(folder: Optional[Path] = None) -> Path:
 
 
 def main() -> None:
+    """Build the ahead-of-time module; if that fails, fill numba's JIT cache only."""
     t0 = time.perf_counter()
     try:
         path = build_ahead_of_time()

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hemo_ros.solver.jit import njit
 from hemo_ros.solver.kernels import (
     NOT_CONVERGED,
     NOT_FINITE,
@@ -42,7 +43,6 @@ from hemo_ros.solver.kernels import (
     viscosity_table,
     wall_pressure,
 )
-from hemo_ros.solver.jit import njit
 
 WALL_DOMAIN = 5        # a tube law evaluated outside its domain (Gent limit)
 # smallest |pivot| / column maximum kept by the fixed-order refactorisation: 0, only a zero
