@@ -127,15 +127,19 @@ class Checked:
     """Entry point ``name``: the compiled module where it takes the arguments, else the JIT.
 
     Arguments of a layout other than the module was built for would be misread, so they are
-    checked: those that change from call to call every time, the others when a different
-    object is passed (a few microseconds per call).
+    checked: the arrays that change from call to call every time, the others when a different
+    object is passed (about 5 µs per call of ``newton_step``).
     """
 
     def __init__(self, name: str, jit: Callable) -> None:
         self.name, self.jit = name, jit
-        self.varying = ENTRY_POINTS[name]
         self._aot = entry(name)
-        self._ids: Optional[tuple] = None
+        self._ids: Optional[list] = None
+        self._arrays: tuple = ()
+        if self._aot is not None:
+            specs = self._aot[1]
+            # scalars convert safely whatever their type; only arrays are checked
+            self._arrays = tuple(i for i in ENTRY_POINTS[name] if isinstance(specs[i], tuple))
 
     def __call__(self, *args: Any) -> Any:
         """Call the compiled module if it takes ``args``, else the JIT."""
@@ -146,13 +150,17 @@ class Checked:
         if self._aot is None:
             return self._jit()
         fn, specs = self._aot
-        ids = tuple(id(a) for i, a in enumerate(args) if i not in self.varying)
+        ids = list(map(id, args))
+        for i in ENTRY_POINTS[self.name]:
+            ids[i] = 0
         if ids != self._ids:
             if spec(args) != specs:
                 return self._jit()
             self._ids = ids
-        elif any(spec(args[i]) != specs[i] for i in self.varying):
-            return self._jit()
+            return fn
+        for i in self._arrays:
+            if spec(args[i]) != specs[i]:
+                return self._jit()
         return fn
 
     def _jit(self) -> Callable:
