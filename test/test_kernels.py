@@ -149,3 +149,13 @@ def test_stenosis_haemorrhage_and_stiffness_terms(scheme):
     iv.set_stiffness(1.7, 'd2')
     assert np.count_nonzero(sim.op.s_lin) >= 2 and np.count_nonzero(sim.mass_sink) == 3
     _compare(sim)
+
+
+@pytest.mark.parametrize('n', [0, 1, 5, 8, 5848])
+def test_max_abs_is_the_largest_magnitude_and_sees_any_nan(n):
+    v = np.random.default_rng(n).normal(size=n)
+    assert kernels.max_abs(v) == (np.abs(v).max() if n else 0.0)
+    for i in range(n):
+        w = v.copy()
+        w[i] = np.nan
+        assert np.isnan(kernels.max_abs(w)), i
