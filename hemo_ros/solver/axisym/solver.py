@@ -47,6 +47,7 @@ from hemo_ros.solver.axisym.assembly import SparsePattern, scatter
 from hemo_ros.solver.axisym.mesh import AxisymmetricMesh
 from hemo_ros.solver.axisym.stepper import AxisymStepper
 from hemo_ros.solver.axisym.womersley import WomersleyFlowProfile
+from hemo_ros.solver.models.wall import TubeLaw
 
 
 class AxisymmetricDivergence(RuntimeError):
@@ -142,6 +143,7 @@ class AxisymmetricVessel:
                  = None) -> None:
         _check_inputs(mesh, wall_law, inlet, outlet, dt, theta)
         self.mesh, self.blood, self.wall = mesh, blood, wall_law
+        self._wall_history = type(wall_law).update_state is not TubeLaw.update_state
         self.inlet, self.outlet = inlet, outlet
         self.dt, self.theta = float(dt), float(theta)
         self.rho = float(blood.density)
@@ -461,7 +463,7 @@ class AxisymmetricVessel:
             self._diverged(self._kernel.dx, scale, 'the Newton update is not finite')
         elif status != kernels.OK:
             x, it = self._damped_newton(x_start, scale)
-        if np.min(x[self.iR:self.iC]) <= 0.0:
+        if x[self.iR:self.iC].min() <= 0.0:
             self._diverged(np.where(x[:self.iC] <= 0.0, 1.0, 0.0), np.ones(self.iC),
                            'the wall radius became non-positive')
         self._commit(x)
@@ -575,8 +577,9 @@ class AxisymmetricVessel:
 
     def _commit(self, x: np.ndarray) -> None:
         t1 = self.t + self.dt
-        R = x[self.iR:self.iC]
-        self.wall_state = self.wall.update_state(np.pi * R ** 2, self.wall_state, self.dt)
+        if self._wall_history:
+            R = x[self.iR:self.iC]
+            self.wall_state = self.wall.update_state(np.pi * R ** 2, self.wall_state, self.dt)
         self.x = x
         self.t = t1
         self._history = (self._history + [x.copy()])[-3:]
