@@ -115,7 +115,7 @@ def test_newton_update_with_pressures_eliminated_solves_the_full_tangent(path):
     rhs = np.cos(np.arange(sim.ndofs))
     rhs[2:3 * sim.mesh.nnodes:3] = 0.0                   # tube-law rows (p dofs)
     dx = np.empty(sim.ndofs)
-    norm = kernels.reduced_solve(st.lu, st.reduce, st.full, rhs, dx)
+    norm = kernels.reduced_solve(st.lu, st.reduce, st.ws[6], rhs, dx)
     ref = spsolve(J, rhs)
     np.testing.assert_allclose(dx, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
     assert norm == np.abs(dx).max()

@@ -36,7 +36,7 @@ ENTRY_POINTS = {
     'newton_step': (0, 1, 2, 3, 4, 11, 12, 25, 26),
     'probe_fields': (0,),
     'lu_symbolic': (0, 1, 2, 3),
-    'fold_pressure': (0, 1, 2),
+    'fold_pressure': (0, 2, 3),
 }
 
 

@@ -77,8 +77,18 @@ def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
 
     Returns False if a node's area is outside its law's domain (see ``tube_law``).
     """
+    n = A.size
+    root = 0
+    for i in range(n):
+        root += form[i] == FORM_ROOT
+    if root == n:           # every node p0 + k (s - 1): a loop without branches, vectorised
+        for i in range(n):
+            s = np.sqrt(A[i] / A_ref[i])
+            p[i] = p0[i] + k[i] * (s - 1.0)
+            dpdA[i] = 0.5 * k[i] / (s * A_ref[i])
+        return True
     ok = True
-    for i in range(A.size):
+    for i in range(n):
         p[i], dpdA[i], inside = tube_law(A[i], form[i], A_ref[i], p0[i], k[i], jm[i])
         ok = ok and inside
     return ok
@@ -501,30 +511,34 @@ def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, 
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST)
-def fold_pressure(full, red, out):
+def fold_pressure(full, red, out, ratio):
     """Tangent with the nodal pressures eliminated (``stepper.eliminate_pressure``) into ``out``.
 
     ``full`` is the scaled tangent in CSC order; each pressure column p_j enters column A_j
-    times -b_j / a_j of its tube-law row.
+    times ratio_j = -b_j / a_j of its tube-law row, written to ``ratio`` (nnodes,) for
+    :func:`reduced_solve`.
     """
     src, tgt, fold, a, b = red[3], red[4], red[5], red[6], red[7]
+    for j in range(a.size):
+        ratio[j] = -full[b[j]] / full[a[j]]
     out[:] = 0.0
     for m in range(src.size):
         v = full[src[m]]
         j = fold[m]
         if j >= 0:
-            v *= -full[b[j]] / full[a[j]]
+            v *= ratio[j]
         out[tgt[m]] += v
 
 
 @njit(cache=True, error_model='numpy')
-def reduced_solve(lu, red, full, rhs, dx):
+def reduced_solve(lu, red, ratio, rhs, dx):
     """Newton update ``dx`` (scaled, all dofs) of J dx = ``rhs``; returns max |dx|.
 
     The tube-law rows of ``rhs`` are zero (pressures held on their laws): the kept dofs come
-    from the LU of the pressure-eliminated tangent, each dp_j = -(b_j / a_j) dA_j.
+    from the LU of the pressure-eliminated tangent, each dp_j = ratio_j dA_j (``ratio`` of
+    :func:`fold_pressure`).
     """
-    keep, a, b = red[0], red[6], red[7]
+    keep = red[0]
     perm_r, perm_c = lu[10], lu[11]
     y = np.empty(keep.size)
     for i in range(keep.size):
@@ -532,8 +546,8 @@ def reduced_solve(lu, red, full, rhs, dx):
     lu_substitute(lu, y)
     for i in range(keep.size):
         dx[keep[i]] = y[perm_c[i]]
-    for j in range(a.size):
-        dx[3 * j + P_] = -full[b[j]] / full[a[j]] * dx[3 * j + A_]
+    for j in range(ratio.size):
+        dx[3 * j + P_] = ratio[j] * dx[3 * j + A_]
     return max_abs(dx)
 
 
@@ -738,7 +752,8 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
     ``ends`` = (end_nodes, end_side, nonrefl_nodes); ``opts`` = (tol, max_newton, reuse,
     max_tangent_age); ``nstate`` = [LU valid, LU age, contraction rho, factorisations,
     ``spatial`` holds the integrands at ``x_cur``] persists across steps; ``ws`` = (F, old,
-    gal, f) is scratch space of the element loops, allocated once. Returns (status,
+    gal, f, rm, rM, ratio) is scratch space of the element loops and the pressure
+    elimination (``fold_pressure``), allocated once. Returns (status,
     iterations, scaled residual norm); ``rs_out`` holds the last scaled residual (or the
     non-positive-area indicator) for diagnostics.
     """
@@ -789,7 +804,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
             if fresh:
                 matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc,
                             rho, pat, nbnd, gal, full)
-                fold_pressure(full, red, lu[13])
+                fold_pressure(full, red, lu[13], ws[6])
                 if not lu_numeric(lu[13], lu):
                     nstate[0] = 0.0
                     return PIVOT_LOST, it, r_norm
@@ -800,7 +815,7 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
                 rho_c = np.nan
             for i in range(n):
                 rhs[i] = -rs_out[i]
-            new_dx = reduced_solve(lu, red, full, rhs, dxs)
+            new_dx = reduced_solve(lu, red, ws[6], rhs, dxs)
             if not fresh and np.isfinite(dx_norm):
                 rho_c = new_dx / max(dx_norm, 1e-300)
             dx_norm = new_dx

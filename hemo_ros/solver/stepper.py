@@ -155,11 +155,11 @@ class CompiledStepper:
         return viscosity_table(blood_from_case(case.blood)), gamma, layer
 
     def workspace(self) -> tuple[np.ndarray, ...]:
-        """Scratch of the element loops: integrands, old terms, tangent, Galerkin rows."""
+        """Scratch of the step: integrands, old terms, tangent, Galerkin rows, dp/dA ratios."""
         ne, nqp = self.fe[1].shape
         nn = self.node_delta.size
         return (np.empty((ne, 2, nqp)), np.empty((ne, 2, nqp)), np.empty((5, ne, 9)),
-                np.empty((ne, 2, nqp)), np.empty(nn), np.empty(nn))
+                np.empty((ne, 2, nqp)), np.empty(nn), np.empty(nn), np.zeros(nn))
 
     def rescale(self) -> None:
         """Drop the pattern scaling and the factorised tangent (after a change of dt)."""
@@ -237,7 +237,8 @@ class CompiledStepper:
             ctx = sim._context(sim.t + sim.dt)
             r, dpdA = sim._residual(x, ctx)
             data = np.empty(self.reduce[1].size)
-            FOLD_PRESSURE(sim._matrix(x, dpdA, ctx).data, self.reduce, data)
+            FOLD_PRESSURE(sim._matrix(x, dpdA, ctx).data, self.reduce, data,
+                          np.empty(sim.mesh.nnodes))
         self.nstate[0] = 0.0
         return fixed_order_lu(data, self.reduce[1], self.reduce[2], self.reduce[0].size)
 
