@@ -9,8 +9,10 @@ compiled step, case parsing, stepping, writing the CSV):
 * the shipped 37-artery (Matthys 2007) case, 10 beats; the shipped ADAN56, 5 beats.
 
 Start-up: ``hemo-sim run`` of one beat of the carotid, and ``hemo_node`` on its default case
-until it has stepped 10 ms (its log line ``reached max_sim_time``), each with numba's cache empty
-(a fresh ``NUMBA_CACHE_DIR``: the first start after installing compiles the step) and filled.
+until it has stepped 10 ms (its log line ``reached max_sim_time``), each as installed (the
+ahead-of-time step that ``make venv`` builds) and without it on an empty numba cache
+(``HEMO_ROS_NO_AOT=1`` and a fresh ``NUMBA_CACHE_DIR``: numba compiles the step, what the first
+start after editing the kernels pays).
 Each figure is the median of ``--repeats`` runs; the CPU model comes from lscpu.
 
 Usage: .venv/bin/python bench/bench_realtime.py [--repeats 3] [--markdown docs/benchmarks.md]
@@ -105,11 +107,12 @@ def node_start(env: dict | None = None) -> float:
 
 
 def start_times(case: Path, work: Path, repeats: int) -> dict[str, tuple[float, float]]:
-    """Median wall times (empty numba cache, warm) of a 1-beat run and of a node start."""
+    """Median wall times (JIT on an empty cache, as installed) of a 1-beat run and a node start."""
     out = {}
     for name, start in (('hemo-sim run', lambda env: run_once(case, 1, work / 's.csv', env)[0]),
                         ('hemo_node', node_start)):
-        cold = [start(dict(os.environ, NUMBA_CACHE_DIR=str(work / f'numba_{name[-3:]}_{k}')))
+        cold = [start(dict(os.environ, HEMO_ROS_NO_AOT='1',
+                           NUMBA_CACHE_DIR=str(work / f'numba_{name[-3:]}_{k}')))
                 for k in range(repeats)]
         warm = [start(None) for _ in range(repeats)]
         out[name] = (statistics.median(cold), statistics.median(warm))
@@ -136,10 +139,11 @@ def main() -> None:
             print(' | '.join(str(c) for c in rows[-1]), flush=True)
         starts = start_times(prepare(CASES[0][1], work), work, args.repeats)
     (run_cold, run_warm), (node_cold, node_warm) = starts['hemo-sim run'], starts['hemo_node']
-    note = (f'Start-up (median of {args.repeats}; first start = empty numba cache, which '
-            f'compiles the step; `make venv` does that once): `hemo-sim run` of one carotid '
-            f'beat {run_cold:.1f} s first, {run_warm:.1f} s warm; `hemo_node` on its default '
-            f'case to its first 10 ms stepped {node_cold:.1f} s first, {node_warm:.1f} s warm.')
+    note = (f'Start-up (median of {args.repeats}; as installed = the ahead-of-time step '
+            f'`make venv` builds; JIT = without it, numba compiling on an empty cache): '
+            f'`hemo-sim run` of one carotid beat {run_warm:.2f} s as installed, {run_cold:.1f} s '
+            f'JIT; `hemo_node` on its default case to its first 10 ms stepped {node_warm:.2f} s '
+            f'as installed, {node_cold:.1f} s JIT.')
     print(note)
     if args.markdown:
         write_section(args.markdown, 'bench_realtime', 'hemo-sim run, whole process, CN 1 ms',
