@@ -111,6 +111,21 @@ def _point(v0, v1, v2, n0, n1, n2, d0, d1, d2):
     return v0 * n0 + v1 * n1 + v2 * n2, v0 * d0 + v1 * d1 + v2 * d2
 
 
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def _fields(A0, A1, A2, q0, q1, q2, p0, p1, p2, h0, h1, h2, d0, d1, d2):
+    """(A, dA/dz, q, dq/dz, dp/dz) at a point from the element's nodal values."""
+    A, dA = _point(A0, A1, A2, h0, h1, h2, d0, d1, d2)
+    q, dq = _point(q0, q1, q2, h0, h1, h2, d0, d1, d2)
+    return A, dA, q, dq, p0 * d0 + p1 * d1 + p2 * d2
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def _tested(s, fa, fq, h0, h1, h2):
+    """The element's six row sums ``s`` (mass at its 3 nodes, then momentum) plus one point."""
+    return (s[0] + fa * h0, s[1] + fa * h1, s[2] + fa * h2,
+            s[3] + fq * h0, s[4] + fq * h1, s[5] + fq * h2)
+
+
 @njit(cache=True, error_model='numpy')
 def viscosity_table(gd, tab):
     """Mu [Pa s] and d mu / d gd [Pa s^2] at shear rate ``gd`` from a Hermite table.
@@ -213,13 +228,11 @@ def _rows_at_x(x, old, c, w, fe, rho, spatial, rm, rM):
         q0, q1, q2 = x[b0 + 1], x[b1 + 1], x[b2 + 1]
         p0, p1, p2 = x[b0 + 2], x[b1 + 2], x[b2 + 2]
         ze, de, sl, sq = dz[e], delta[e], s_lin[e], s_quad[e]
-        sa0 = sa1 = sa2 = sq0 = sq1 = sq2 = 0.0
+        sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         for g in range(nqp):
             h0, h1, h2 = N[0, g], N[1, g], N[2, g]
-            d0, d1, d2 = dN[0, g] * ze, dN[1, g] * ze, dN[2, g] * ze
-            A, dA = _point(A0, A1, A2, h0, h1, h2, d0, d1, d2)
-            q, dq = _point(q0, q1, q2, h0, h1, h2, d0, d1, d2)
-            dp = p0 * d0 + p1 * d1 + p2 * d2
+            A, dA, q, dq, dp = _fields(A0, A1, A2, q0, q1, q2, p0, p1, p2, h0, h1, h2,
+                                       dN[0, g] * ze, dN[1, g] * ze, dN[2, g] * ze)
             if newtonian:
                 K = _friction_newtonian(k0[e], k1[e], A)[0]
             else:
@@ -227,20 +240,12 @@ def _rows_at_x(x, old, c, w, fe, rho, spatial, rm, rM):
             fM = _momentum(A, dA, q, dq, dp, K, de, irho, sl, sq)
             spatial[e, 0, g] = dq
             spatial[e, 1, g] = fM
-            fa = W[e, g] * ((old[e, 0, g] + w * dq) + c * (A0 * h0 + A1 * h1 + A2 * h2))
-            fq = W[e, g] * ((old[e, 1, g] + w * fM) + c * (q0 * h0 + q1 * h1 + q2 * h2))
-            sa0 += fa * h0
-            sa1 += fa * h1
-            sa2 += fa * h2
-            sq0 += fq * h0
-            sq1 += fq * h1
-            sq2 += fq * h2
-        rm[n0] += sa0
-        rm[n1] += sa1
-        rm[n2] += sa2
-        rM[n0] += sq0
-        rM[n1] += sq1
-        rM[n2] += sq2
+            sums = _tested(sums, W[e, g] * ((old[e, 0, g] + w * dq) + c * A),
+                           W[e, g] * ((old[e, 1, g] + w * fM) + c * q), h0, h1, h2)
+        nodes = (n0, n1, n2)
+        for i in range(3):
+            rm[nodes[i]] += sums[i]
+            rM[nodes[i]] += sums[3 + i]
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST)
@@ -270,37 +275,27 @@ def _rows_trial_states(x, x_old, old, c, taus, wts, fe, rho, spatial, f, rm, rM)
                           _trial(x[b2 + 2], x_old[b2 + 2], tau))
             for g in range(nqp):
                 h0, h1, h2 = N[0, g], N[1, g], N[2, g]
-                d0, d1, d2 = dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e]
-                A, dA = _point(A0, A1, A2, h0, h1, h2, d0, d1, d2)
-                q, dq = _point(q0, q1, q2, h0, h1, h2, d0, d1, d2)
-                dp = p0 * d0 + p1 * d1 + p2 * d2
-                if newtonian:
-                    K = _friction_newtonian(k0[e], k1[e], A)[0]
-                else:
-                    K = _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)[0]
+                A, dA, q, dq, dp = _fields(A0, A1, A2, q0, q1, q2, p0, p1, p2, h0, h1, h2,
+                                           dN[0, g] * dz[e], dN[1, g] * dz[e], dN[2, g] * dz[e])
+                K = (_friction_newtonian(k0[e], k1[e], A)[0] if newtonian
+                     else _friction_shear(q, A, k0[e], gamma[e], layer[e], tab)[0])
                 fM = _momentum(A, dA, q, dq, dp, K, delta[e], irho, s_lin[e], s_quad[e])
                 f[e, 0, g] += w * dq
                 f[e, 1, g] += w * fM
                 if tau == 1.0:
                     spatial[e, 0, g] = dq
                     spatial[e, 1, g] = fM
-        sa0 = sa1 = sa2 = sq0 = sq1 = sq2 = 0.0
+        sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         for g in range(nqp):
             h0, h1, h2 = N[0, g], N[1, g], N[2, g]
-            fa = W[e, g] * (f[e, 0, g] + c * (x[b0] * h0 + x[b1] * h1 + x[b2] * h2))
-            fq = W[e, g] * (f[e, 1, g] + c * (x[b0 + 1] * h0 + x[b1 + 1] * h1 + x[b2 + 1] * h2))
-            sa0 += fa * h0
-            sa1 += fa * h1
-            sa2 += fa * h2
-            sq0 += fq * h0
-            sq1 += fq * h1
-            sq2 += fq * h2
-        rm[n0] += sa0
-        rm[n1] += sa1
-        rm[n2] += sa2
-        rM[n0] += sq0
-        rM[n1] += sq1
-        rM[n2] += sq2
+            Ax = x[b0] * h0 + x[b1] * h1 + x[b2] * h2
+            qx = x[b0 + 1] * h0 + x[b1 + 1] * h1 + x[b2 + 1] * h2
+            sums = _tested(sums, W[e, g] * (f[e, 0, g] + c * Ax), W[e, g] * (f[e, 1, g] + c * qx),
+                           h0, h1, h2)
+        nodes = (n0, n1, n2)
+        for i in range(3):
+            rm[nodes[i]] += sums[i]
+            rM[nodes[i]] += sums[3 + i]
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST)
