@@ -97,6 +97,8 @@ def test_a_stale_module_is_not_loaded(tmp_path, monkeypatch):
     info = json.loads(meta.read_text())
     meta.write_text(json.dumps(dict(info, fingerprint='built from other kernels')))
     assert aot._load() == {}
+    meta.write_text('{"fingerprint": ')                 # a build cut short
+    assert aot._load() == {}
     monkeypatch.setenv('HEMO_ROS_NO_AOT', '1')
     meta.write_text(json.dumps(info))
     assert aot._load() == {}

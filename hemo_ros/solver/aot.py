@@ -112,14 +112,17 @@ def _load() -> dict:
         meta, lib = folder / f'{MODULE}.json', folder / f'{MODULE}{suffix}'
         if not (meta.is_file() and lib.is_file()):
             continue
-        info = json.loads(meta.read_text())
-        want = want or fingerprint()
-        if info.get('fingerprint') != want:
+        try:    # an unreadable or half-written build, or numba without metadata: the JIT runs
+            info = json.loads(meta.read_text())
+            want = want or fingerprint()
+            if info.get('fingerprint') != want:
+                continue
+            spec_ = importlib.util.spec_from_file_location(MODULE, lib)
+            module = importlib.util.module_from_spec(spec_)
+            spec_.loader.exec_module(module)
+            return {n: (getattr(module, n), _as_tuples(s)) for n, s in info['specs'].items()}
+        except (OSError, ValueError, ImportError, KeyError, AttributeError):
             continue
-        spec_ = importlib.util.spec_from_file_location(MODULE, lib)
-        module = importlib.util.module_from_spec(spec_)
-        spec_.loader.exec_module(module)
-        return {n: (getattr(module, n), _as_tuples(s)) for n, s in info['specs'].items()}
     return {}
 
 
