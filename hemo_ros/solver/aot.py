@@ -192,9 +192,8 @@ def build(samples: dict[str, tuple], folder: Optional[Path] = None) -> Path:
     specs = {}
     for name, args in samples.items():
         kernel = jit.compiled(getattr(sys.modules['hemo_ros.solver.kernels'], name))
-        kernel(*args)
-        sig = kernel.signatures[[s == tuple(numba.typeof(a) for a in args)
-                                 for s in kernel.signatures].index(True)]
+        kernel(*args)                               # compiles the overload of these types
+        sig = tuple(numba.typeof(a) for a in args)
         restype = kernel.overloads[sig].signature.return_type
         cc.export(name, restype(*sig))(kernel.py_func)
         specs[name] = spec(tuple(args))
