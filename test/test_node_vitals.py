@@ -169,9 +169,13 @@ def test_two_patients_side_by_side(listener, tmp_path):
              for bed, (case, _) in beds.items()}
     try:
         for bed, (_, probes) in beds.items():
+            # /diagnostics comes once a second: a node started in 0.5 s can show two
+            # beats of vitals before its first one
             listener.wait_for(
                 lambda: len(listener.messages(f'/{bed}/vitals/stroke_volume')) >= 2 and
-                len(listener.messages(f'/{bed}/probes/{probes[1]}/systolic')) >= 2, 90,
+                len(listener.messages(f'/{bed}/probes/{probes[1]}/systolic')) >= 2 and
+                f'/{bed}/hemo_node: solver' in {m.status[0].name for _, m in
+                                                listener.messages('/diagnostics')}, 90,
                 lambda: f'two beats of vitals from /{bed}: {nodes[bed].output()[-2000:]}')
         outputs = {bed: n.output() for bed, n in nodes.items()}
     finally:
