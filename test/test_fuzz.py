@@ -12,6 +12,7 @@ import contextlib
 import copy
 import io
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -20,7 +21,8 @@ pytest.importorskip('hypothesis')
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st
 
-from hemo_ros.case import case_from_dict  # noqa: E402
+from hemo_ros.case import Case, case_from_dict  # noqa: E402
+from hemo_ros.case import schema as sc  # noqa: E402
 from hemo_ros.cli import build_parser, with_overrides  # noqa: E402
 from hemo_ros.cohort.design import design_from_dict  # noqa: E402
 from hemo_ros.docs import BASE  # noqa: E402
@@ -90,6 +92,51 @@ def test_scenario_action_messages(text):
         _clear(err, 'scenario/action')
 
 
+def _within(value: float, lo: float, hi: float) -> bool:
+    return math.isfinite(value) and lo <= value <= hi
+
+
+def out_of_bounds(case: Case) -> list[str]:
+    """The values of an accepted ``case`` outside the ranges the case-file reference states
+    (an independent reading of the schema's limits: an accepted case must have none)."""
+    bad = []
+    if not _within(case.blood.density, *sc.DENSITY_RANGE):
+        bad.append('blood.density')
+    if not _within(case.blood.viscosity, *sc.VISCOSITY_RANGE):
+        bad.append('blood.viscosity')
+    for v in case.vessels:
+        radii = (v.radius_proximal, v.radius_distal)
+        if not all(_within(r, *sc.RADIUS_RANGE) for r in radii):
+            bad.append(f'{v.name}.radius')
+        if not _within(v.length, 1e-12, sc.LENGTH_MAX) or not 1 <= v.elements <= sc.MAX_ELEMENTS:
+            bad.append(f'{v.name}.length/elements')
+        h = v.wall.thickness
+        if h and not (_within(h, *sc.THICKNESS_RANGE) and h < min(radii)):
+            bad.append(f'{v.name}.wall.thickness')
+        if v.wall.kind == 'linear_elastic' and not _within(v.wall.E, *sc.E_RANGE):
+            bad.append(f'{v.name}.wall.E')
+    for o in case.outlets:
+        resistances = [r for r in (o.R1, o.R2) if r != 0.0]
+        if not all(_within(r, *sc.RESISTANCE_RANGE) for r in resistances):
+            bad.append(f'outlet {o.vessel} resistance')
+        if o.kind == 'windkessel3' and not _within(o.C, *sc.COMPLIANCE_RANGE):
+            bad.append(f'outlet {o.vessel} C')
+    for i in case.inlets:
+        if not (_within(i.period, 1e-12, math.inf) and _within(case.solver.dt, sc.DT_MIN,
+                                                               sc.DT_MAX_FRACTION * i.period)):
+            bad.append('solver.dt / inlet period')
+    bad += [f'probe {p.name}.at' for p in case.probes if not _within(p.at, 0.0, 1.0)]
+    return bad
+
+
+def test_the_oracle_sees_an_out_of_range_value():
+    assert out_of_bounds(CASE) == []
+    d = copy.deepcopy(BASE)
+    d['blood']['density'] = 1.06          # g/cm^3 for kg/m^3: the loader refuses it
+    with pytest.raises(ValueError, match='density'):
+        case_from_dict(d, 'fuzz.yaml', NOWHERE)
+
+
 @fuzz(1500)
 @given(st.lists(st.tuples(st.sampled_from(BASE_PATHS), VALUES), min_size=1, max_size=3))
 def test_case_files(changes):
@@ -101,9 +148,42 @@ def test_case_files(changes):
         except (KeyError, IndexError, TypeError):
             pass                           # an earlier change replaced the parent
     try:
-        case_from_dict(d, 'fuzz.yaml', NOWHERE)
+        case = case_from_dict(d, 'fuzz.yaml', NOWHERE)
     except Exception as err:  # noqa: BLE001
         _clear(err, 'fuzz.yaml')
+        return
+    _count('case accepted')
+    assert out_of_bounds(case) == [], 'accepted silently'
+
+
+def _get(d, path):
+    for k in path:
+        d = d[k]
+    return d
+
+
+NUMERIC_PATHS = [p for p in BASE_PATHS if isinstance(_get(BASE, p), (int, float))
+                 and not isinstance(_get(BASE, p), bool)]
+#: the value at a numeric key times a factor from 1e-9 to 1e9, either sign, or zero: unit
+#: mistakes and sign slips, the values that look like numbers and must still be refused
+FACTORS = st.one_of(st.just(0.0), st.builds(lambda s, e: s * 10.0 ** e, st.sampled_from([-1, 1]),
+                                            st.integers(-9, 9)))
+
+
+@fuzz(1000)
+@given(st.lists(st.tuples(st.sampled_from(NUMERIC_PATHS), FACTORS), min_size=1, max_size=2))
+def test_case_files_with_rescaled_numbers(changes):
+    _count('case')
+    d = copy.deepcopy(BASE)
+    for path, factor in changes:
+        _set(d, path, _get(BASE, path) * factor)
+    try:
+        case = case_from_dict(d, 'fuzz.yaml', NOWHERE)
+    except Exception as err:  # noqa: BLE001
+        _clear(err, 'fuzz.yaml')
+        return
+    _count('case accepted')
+    assert out_of_bounds(case) == [], 'accepted silently'
 
 
 @fuzz(1000)
@@ -160,7 +240,9 @@ def test_cohort_designs(parameters, sampling, subjects):
 
 def test_fuzz_count():
     """At least 5 000 generated inputs over the five surfaces (printed with -s)."""
-    if len(COUNTS) < 5:
+    surfaces = {k: n for k, n in COUNTS.items() if k != 'case accepted'}
+    if len(surfaces) < 5:
         pytest.skip('run the whole file for the count')
-    print(f'fuzzed {sum(COUNTS.values())} inputs: {COUNTS}')
-    assert sum(COUNTS.values()) >= 5000
+    print(f'fuzzed {sum(surfaces.values())} inputs: {surfaces}; '
+          f'{COUNTS.get("case accepted", 0)} case files accepted, all inside the stated ranges')
+    assert sum(surfaces.values()) >= 5000
