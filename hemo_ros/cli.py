@@ -296,15 +296,17 @@ def cmd_run_axisymmetric(args: argparse.Namespace) -> int:
     """
     from hemo_ros.io.cycles import save_cycle, write_axisym_csv
     from hemo_ros.solver.axisym.case import DEFAULT_N_R, run_case_axisymmetric
+    from hemo_ros.solver.memory import check_case_memory
     case = with_overrides(load_case(args.case), args.dt, args.probe)
     out = Path(args.out or f'{case.name}.csv')
     npz = out.with_name(out.name + '.profiles.npz')
     check_run_outputs(args, out, ('--out (profiles)', npz))
     fixed = args.cycles is not None
+    n_r, vessel = getattr(args, 'n_r', None) or DEFAULT_N_R, getattr(args, 'vessel', None)
+    check_case_memory(case, n_r=n_r, n_z=getattr(args, 'n_z', None), vessel=vessel)
     try:
         cycle = run_case_axisymmetric(
-            case, getattr(args, 'vessel', None), n_r=getattr(args, 'n_r', None) or DEFAULT_N_R,
-            n_z=getattr(args, 'n_z', None), cycles=args.cycles,
+            case, vessel, n_r=n_r, n_z=getattr(args, 'n_z', None), cycles=args.cycles,
             progress=lambda k, n, e: print(f'cycle {k} of at most {n}: periodicity change p '
                                            f'{e[0]:.2e}, q {e[1]:.2e}', file=sys.stderr))
     except RuntimeError as exc:

@@ -33,6 +33,7 @@ def cmd_run_scenario(args: argparse.Namespace, with_overrides: Callable[..., Cas
     Exit status: 0 done, 1 bad input (raised as ValueError), 2 a step diverged: what was
     computed up to the start of that beat is written all the same, marked partial.
     """
+    from hemo_ros.solver.memory import check_memory, samples_bytes
     from hemo_ros.solver.model import build_model
     from hemo_ros.solver.scenario import Scenario, load_scenario
     from hemo_ros.solver.scenario_player import run_scenario
@@ -44,6 +45,10 @@ def cmd_run_scenario(args: argparse.Namespace, with_overrides: Callable[..., Cas
     case = with_overrides(load_case(args.case), args.dt, args.probe)
     out = Path(args.out or f'{case.name}_scenario.csv')
     check_run_outputs(args, out)
+    columns = 3 * len(case.probes) + 2 * len(case.circulation.probes if case.circulation else ())
+    check_memory(samples_bytes(args.duration, case.solver.dt, columns),
+                 f'--duration {args.duration:g}: every step of {len(case.probes)} probes',
+                 'a shorter --duration, or a larger --dt')
     scenario = load_scenario(args.scenario, case) if args.scenario else Scenario()
     late = [a for a in scenario.actions if a.at > args.duration]
     if late:
@@ -81,7 +86,6 @@ def cmd_run_scenario(args: argparse.Namespace, with_overrides: Callable[..., Cas
         print(write_vitals_csv(args.vitals, monitor.probes, beats), file=sys.stderr)
     write_bedside(args, bedside, case.name)
     return 2 if run.diverged else 0
-    return 0
 
 
 def import_svoned_with_scenario(deck: str, scenario: str) -> Case:

@@ -146,6 +146,9 @@ CCA = str(CASES / 'common_carotid.yaml')
     (['--probe', 'a,b=cca@0.3'], 1, 'comma'),                       # CSV header wider than rows
     (['--probe', 'mid=cca@0.3'], 1, "already has a probe 'mid'"),   # silently moved 'mid'
     (['--scenario', CCA, '--duration', 'inf'], 2, '--duration: inf must be a finite time'),
+    # a memory estimate before allocating: 1e12 rows of samples, 64 x 20000 elements (82 GB)
+    (['--scenario', CCA, '--duration', '1e9'], 1, 'GB, more than the'),
+    (['--model', 'axisymmetric', '--n-r', '64', '--n-z', '20000'], 1, 'x --n-r: needs about'),
 ])
 def test_run_refuses_bad_arguments_before_computing(tmp_path, capsys, extra, code, words):
     out = tmp_path / 'never.csv'

@@ -13,6 +13,7 @@ from typing import Any, Optional, Protocol
 import numpy as np
 
 from hemo_ros.case import Case, field_error
+from hemo_ros.solver.memory import check_case_memory
 from hemo_ros.solver.models.blood import blood_from_case
 from hemo_ros.solver.models.wall import WALL_MODELS
 from hemo_ros.solver.simulation import Simulation, StepInfo
@@ -124,9 +125,11 @@ def build_model(case: Case, **kwargs: Any) -> Model:
     """The model of ``case``: coupled 1D-axisymmetric if a vessel is axisymmetric, else 1D.
 
     ``kwargs`` go to :class:`~hemo_ros.solver.coupled.CoupledSimulation` (ignored for an
-    all-1D case). Runs :func:`check_models` first.
+    all-1D case). Runs :func:`check_models` first, and refuses a case whose meshes would
+    not fit in the memory available (:func:`~hemo_ros.solver.memory.check_case_memory`).
     """
     check_models(case)
+    check_case_memory(case)
     if case.circulation is not None and not case.vessels:
         from hemo_ros.solver.circulation.model import CircuitModel
         return CircuitModel(case)
