@@ -22,11 +22,13 @@ from hemo_ros.case import (
 )
 from hemo_ros.cli_bedside import bedside_recorder, write_bedside
 from hemo_ros.cli_checks import (
+    IMPLAUSIBLE,
     check_output_dir,
     check_outputs,
     check_run_outputs,
     int_in,
     positive_seconds,
+    report_implausible,
 )
 from hemo_ros.cli_scenario import add_scenario_arguments
 from hemo_ros.io.cycles import read_cycle_csv, write_cycle_csv
@@ -126,6 +128,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                              '(a case with an axisymmetric vessel gives vitals with --model 1d)')
         return cmd_run_axisymmetric(args)
     from hemo_ros.solver.model import build_model
+    from hemo_ros.solver.plausibility import record_problems
     from hemo_ros.solver.runner import Observers, run_periodic
     from hemo_ros.solver.simulation import SolverDivergence
     from hemo_ros.solver.vitals import BeatMonitor
@@ -147,10 +150,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f'{result.cycles} beats: mean Newton iterations {result.newton_iterations:.2f}; '
           f'dt {sim.dt:.6g} s ({round(sim.period / sim.dt)} steps per beat)', file=sys.stderr)
     print(run_summary(result, fixed, out), file=sys.stderr)
+    beats = monitor.pop() if monitor is not None else []
     if monitor is not None:
         from hemo_ros.io.vitals import write_vitals_csv
-        print(write_vitals_csv(args.vitals, monitor.probes, monitor.pop()), file=sys.stderr)
+        print(write_vitals_csv(args.vitals, monitor.probes, beats), file=sys.stderr)
     write_bedside(args, bedside, case.name)
+    if report_implausible(record_problems(result.last.values, result.probe_names), beats):
+        return IMPLAUSIBLE
     return 0 if (result.converged or fixed) else NOT_PERIODIC
 
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Callable, Optional, Sequence
+import sys
+from typing import Any, Callable, Optional, Sequence
 
 from hemo_ros.io.paths import output_problem, writable_problem
 
@@ -93,3 +94,19 @@ def check_run_outputs(args: argparse.Namespace, out: Path, *extra: tuple[str, Pa
     check_outputs([('--out', out), ('--vitals', Path(vitals) if vitals else None), *extra],
                   [Path(args.case), Path(args.scenario) if getattr(args, 'scenario', None)
                    else None])
+
+
+IMPLAUSIBLE = 4     # exit status: written, but outside the plausibility bands
+
+
+def report_implausible(problems: list[str], beats: Sequence[Any] = ()) -> bool:
+    """Say on stderr what of a written result is outside the plausibility bands; True if any."""
+    from hemo_ros.solver.plausibility import beat_problems
+    problems = problems + [text for b in beats for text in beat_problems(b)]
+    if problems:
+        more = f' (and {len(problems) - 5} more)' if len(problems) > 5 else ''
+        print('hemo-sim: IMPLAUSIBLE: the result is written but is no physiological state: '
+              + '; '.join(problems[:5]) + more + '. The bands: docs/case-file.md, '
+              '"Plausibility bands"; check the inputs (signs, units, scenario sizes)',
+              file=sys.stderr)
+    return bool(problems)

@@ -11,7 +11,12 @@ from typing import Callable
 
 from hemo_ros.case import Case, load_case
 from hemo_ros.cli_bedside import bedside_recorder, write_bedside
-from hemo_ros.cli_checks import check_run_outputs, positive_seconds
+from hemo_ros.cli_checks import (
+    IMPLAUSIBLE,
+    check_run_outputs,
+    positive_seconds,
+    report_implausible,
+)
 from hemo_ros.io.cycles import write_cycle_csv
 from hemo_ros.io.vitals import write_vitals_csv
 from hemo_ros.solver.model import Model
@@ -35,6 +40,7 @@ def cmd_run_scenario(args: argparse.Namespace, with_overrides: Callable[..., Cas
     """
     from hemo_ros.solver.memory import check_memory, samples_bytes
     from hemo_ros.solver.model import build_model
+    from hemo_ros.solver.plausibility import record_problems
     from hemo_ros.solver.scenario import Scenario, load_scenario
     from hemo_ros.solver.scenario_player import run_scenario
     if args.duration is None:
@@ -80,12 +86,15 @@ def cmd_run_scenario(args: argparse.Namespace, with_overrides: Callable[..., Cas
     write_cycle_csv(out, PeriodicResult(record, run.probe_names, run.beats, converged=True))
     print(f'wrote {out}' + (f' (partial: 0..{t_end:g} s)' if run.diverged else ''),
           file=sys.stderr)
+    beats = monitor.pop() if monitor is not None else []
     if monitor is not None:
-        beats = [b for b in monitor.pop() if b.t_end <= t_end + 1e-9] if run.diverged \
-            else monitor.pop()
+        beats = [b for b in beats if b.t_end <= t_end + 1e-9] if run.diverged else beats
         print(write_vitals_csv(args.vitals, monitor.probes, beats), file=sys.stderr)
     write_bedside(args, bedside, case.name)
-    return 2 if run.diverged else 0
+    if run.diverged:
+        return 2
+    return IMPLAUSIBLE if report_implausible(record_problems(run.values, run.probe_names),
+                                             beats) else 0
 
 
 def import_svoned_with_scenario(deck: str, scenario: str) -> Case:

@@ -19,6 +19,7 @@ from typing import Any, Optional, Sequence
 from hemo_ros.case import schema
 from hemo_ros.case.load import case_from_dict
 from hemo_ros.solver.model import check_models
+from hemo_ros.solver.plausibility import bands_markdown
 
 #: A minimal valid case; each row below changes one value of it.
 BASE: dict[str, Any] = {
@@ -436,6 +437,12 @@ def case_file_markdown() -> str:
             'probes name existing vessels; an inlet (outlet) sits alone at the free source',
             '(target) end of its vessel; every free end has an inlet or an outlet; the network',
             'is connected; no self-loops; `solver.dt` is smaller than every inlet period.', '']
+    out += ['## Plausibility bands', '',
+            'A run that converges outside these bands is no physiological state (a sign or unit',
+            'slip, a haemorrhage larger than the inflow): `hemo-sim run` writes it, says',
+            '`IMPLAUSIBLE` with the values and exits with status 4; the node withholds the',
+            "beat's vitals and reports it on `/diagnostics` (WARN). Sources:",
+            '`hemo_ros/solver/plausibility.py`.', '', *bands_markdown(), '']
     return '\n'.join(out)
 
 
