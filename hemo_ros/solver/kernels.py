@@ -776,7 +776,7 @@ def max_abs(v):
 
 @njit(cache=True, error_model='numpy')
 def _worth_refactoring(rho_c, r_norm, tol, ndofs):
-    """Modified-Newton policy of ``Simulation._worth_refactoring`` (rho_c NaN: fresh)."""
+    """Refactor the LU? If rho_c >= 0.5 or the iterations left cost more than one (NaN: fresh)."""
     if np.isnan(rho_c):
         return False
     if rho_c >= 0.5:

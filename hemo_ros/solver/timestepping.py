@@ -55,5 +55,3 @@ References
 Hulme B.L. (1972) Math. Comp. 26:415-426 (one-step Galerkin methods in time); the thesis
 this package follows uses a Galerkin time integration as its alternative to Crank-Nicolson.
 """
-
-TIME_SCHEMES = ('theta', 'bdf2', 'galerkin')
