@@ -15,9 +15,6 @@ pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
-from ros_helpers import (CASE_Q, CASE_T, diagnostics_values, Listener, NodeProcess,  # noqa: E402
-                         positions_in_log, read_mcap, START_DELAY_S, wait_for_output,
-                         write_test_case)
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import FluidPressure  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, String  # noqa: E402
@@ -26,6 +23,19 @@ from hemo_ros.case import load_case  # noqa: E402
 from hemo_ros.io import messages  # noqa: E402
 from hemo_ros.ros import qos  # noqa: E402
 from hemo_ros.solver.simulation import Simulation  # noqa: E402
+
+from ros_helpers import (  # noqa: E402
+    CASE_Q,
+    CASE_T,
+    START_DELAY_S,
+    Listener,
+    NodeProcess,
+    diagnostics_values,
+    positions_in_log,
+    read_mcap,
+    wait_for_output,
+    write_test_case,
+)
 
 DT = 2e-3
 

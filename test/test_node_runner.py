@@ -5,9 +5,10 @@ import time
 
 import numpy as np
 import pytest
-from ros_helpers import FakeDivergence, FakeSimulation
 
 from hemo_ros.ros.runner import RunnerConfig, SolverRunner
+
+from ros_helpers import FakeDivergence, FakeSimulation
 
 
 def _wait_finished(runner, timeout=10.0):

@@ -29,7 +29,7 @@ from hemo_ros.solver.models.wall_presets import (
 from hemo_ros.solver.runner import run_periodic
 from hemo_ros.solver.simulation import Simulation
 from hemo_ros.studies import STUDIES, run_study, study_result, with_resolution
-from hemo_ros.studies.common import MMHG, ML, StudyPlan, Variant, read_waveforms_csv, run_plan
+from hemo_ros.studies.common import ML, MMHG, StudyPlan, Variant, read_waveforms_csv, run_plan
 
 CASES = Path(__file__).resolve().parents[1] / 'config' / 'cases'
 DT, ELEMENTS, CYCLES = 2.0e-3, 6, 5
