@@ -1,67 +1,132 @@
-"""Compile the solver's kernels once, so that later runs start without a pause.
+"""Compile the solver's kernels once, so that no later run compiles anything.
 
-``python -m hemo_ros.solver.warmup`` (run by ``make venv`` after installing) steps a tiny case:
-numba compiles every kernel of the 1D step (writing its cache), then the entry points are
-compiled ahead of time (:mod:`hemo_ros.solver.aot`) for the arguments of that step, so that
-later processes load machine code without importing numba. It then steps a tiny vessel with
-the axisymmetric model, alone and coupled to a 1D vessel, so numba's cache also holds the
-axisymmetric kernels (a first ``--model axisymmetric`` run otherwise compiles them).
+``python -m hemo_ros.solver.warmup`` (run by ``make venv`` after installing) first builds the
+ahead-of-time module of the 1D step's entry points (:mod:`hemo_ros.solver.aot`) for the
+argument types of a tiny 1D case's step, so that a 1D run loads machine code without
+importing numba. It then steps one tiny case of each model family through the public model
+API (:func:`tiny_cases`): a 1D network, a heart in a closed loop, an axisymmetric vessel on
+its own (``hemo-sim run --model axisymmetric``) and one inside a 1D network. What those steps
+run on the JIT (the axisymmetric kernels, the circulation's kernels called from Python, calls
+whose arguments the module was not built for) numba compiles and writes into its on-disk
+cache (every kernel is ``cache=True``), so later processes load it.
+
+Wall and blood laws, scenario terms and case sizes change the arrays' values and lengths, not
+the kernels' argument types, so one case per family serves every shipped case and
+command-line mode: ``test/test_warmup.py`` runs each of them in a fresh process after the
+warm-up and checks with :func:`compiled_kernels` that nothing was compiled.
 """
 from __future__ import annotations
 
 import os
 from pathlib import Path
+import sys
 import tempfile
 import time
-from typing import Optional
+from typing import Any, Optional
 
-from hemo_ros.case import Blood, Case, Inlet, Outlet, Probe, Profile, Vessel, Wall
+from hemo_ros.case import Case, case_from_dict
 from hemo_ros.solver import aot
-from hemo_ros.solver.simulation import Simulation
+from hemo_ros.solver.model import build_model
+
+PERIOD = 0.12   # [s] of the tiny cases' inflow: 12 steps of DT per beat
+DT = 0.01       # [s]
+
+
+def _vessel(name: str, source: str, target: str, radius: float, **extra: Any) -> dict:
+    """A 5 cm vessel of two elements [SI], as a case file gives it."""
+    return {'name': name, 'source': source, 'target': target, 'length': 0.05,
+            'radius': radius, 'elements': 2, 'profile': {'type': 'flat'},
+            'wall': {'E': 4.0e5, 'thickness': 1.0e-3}, **extra}
+
+
+def _network(vessels: list[dict]) -> dict:
+    """A case of ``vessels`` in series: the first fed, a Windkessel after the last, a probe."""
+    first, last = vessels[0]['name'], vessels[-1]['name']
+    table = [[0.0, 1e-6], [0.03, 5e-6], [0.06, 1e-6], [PERIOD, 1e-6]]
+    return {'name': 'warm_up', 'blood': {'density': 1060.0, 'viscosity': 3.5e-3},
+            'solver': {'dt': DT}, 'vessels': vessels,
+            'inlets': [{'vessel': first, 'type': 'flow', 'table': table}],
+            'outlets': [{'vessel': last, 'type': 'windkessel3', 'R1': 1e8, 'C': 1e-10,
+                         'R2': 1e9}],
+            'probes': [{'name': 'mid', 'vessel': first, 'at': 0.5}]}
+
+
+def _heart(network: dict) -> dict:
+    """``network`` fed by a left ventricle through an aortic valve, draining into veins."""
+    activation = {'t_shift': 0.02, 'tau1': 0.02, 'tau2': 0.03, 'm1': 1.32, 'm2': 27.4}
+    circulation = {
+        'period': 0.8, 'drain': 'veins', 'probes': ['LV', 'veins'],
+        'chambers': [{'name': 'LV', 'E_pass': 1.2e7, 'E_act': 3.3e8, 'V_rest': 2e-6,
+                      'initial_volume': 9e-5, 'activation': activation}],
+        'valves': [{'name': 'aortic', 'upstream': 'LV', 'downstream': network['vessels'][0]
+                    ['name'], 'R_min': 6.7e5, 'R_max': 6.7e9}],
+        'compartments': [{'name': 'veins', 'downstream': 'LV', 'R': 8.5e6, 'C': 4.5e-7,
+                          'initial_pressure': 1000.0}]}
+    return {**network, 'inlets': [], 'circulation': circulation}
+
+
+def tiny_cases() -> dict[str, Case]:
+    """One tiny case per model family (the key): what the warm-up steps."""
+    axi = {'model': 'axisymmetric', 'radial_elements': 2}
+    network = _network([_vessel('a', '1', '2', 5e-3), _vessel('b', '2', '3', 4e-3)])
+    data = {'1d': network, 'heart': _heart(network),
+            'axisymmetric': _network([_vessel('a', '1', '2', 3e-3, **axi)]),
+            'coupled': _network([_vessel('f', '0', '1', 3e-3), _vessel('a', '1', '2', 3e-3,
+                                                                        **axi)])}
+    return {name: case_from_dict(d, source=f'<warm-up {name}>') for name, d in data.items()}
 
 
 def warm_up() -> float:
-    """Step a tiny case once (loading or compiling what runs it); seconds taken.
+    """Step the tiny 1D case once (loading or compiling what runs it); seconds taken.
 
     Two vessels in series (a junction, a Windkessel outlet, a probe), so that every entry
     point of the step is called.
     """
     t0 = time.perf_counter()
-    wall = Wall(E=4e5, thickness=1e-3)
-    vessels = (Vessel('a', 0.1, 5e-3, 5e-3, 2, '1', '2', wall, Profile('flat')),
-               Vessel('b', 0.1, 4e-3, 4e-3, 2, '2', '3', wall, Profile('flat')))
-    case = Case('warm_up', Blood(1060.0, 3.5e-3), vessels,
-                (Inlet('a', (0.0, 0.3, 0.6, 0.9), (1e-5, 5e-5, 1e-5, 0.0), 1.0),),
-                (Outlet('b', R1=1e8, C=1e-9, R2=1e9),), (Probe('mid', 'a', 0.5),))
-    sim = Simulation(case)
-    sim.step()
-    sim.probe_values()
+    _step(tiny_cases()['1d'])
     return time.perf_counter() - t0
 
 
-def warm_up_axisymmetric() -> float:
-    """Step a tiny axisymmetric vessel, alone and behind a 1D one; seconds taken.
-
-    That compiles the axisymmetric kernels into numba's cache (or loads them from it).
-    """
-    from dataclasses import replace
-
+def warm_up_models() -> dict[str, float]:
+    """Step the tiny case of every model family; seconds taken by each."""
     from hemo_ros.solver.axisym.case import run_case_axisymmetric
-    from hemo_ros.solver.model import build_model
-    t0 = time.perf_counter()
-    wall = Wall(E=4e5, thickness=1e-3)
-    inlet = Inlet('a', (0.0, 0.02, 0.04, 0.06), (1e-6, 5e-6, 1e-6, 1e-6), 0.08)
-    axi = Vessel('a', 0.05, 3e-3, 3e-3, 2, '1', '2', wall, Profile('flat'), model='axisymmetric',
-                 radial_elements=2)
-    single = Case('warm_up_axi', Blood(1060.0, 3.5e-3), (axi,), (inlet,),
-                  (Outlet('a', R1=1e8, C=1e-10, R2=1e9),), (Probe('mid', 'a', 0.5),))
-    run_case_axisymmetric(replace(single, solver=replace(single.solver, dt=0.01)), 'a', n_r=2,
-                          n_z=2, cycles=1)
-    feed = Vessel('f', 0.05, 3e-3, 3e-3, 2, '0', '1', wall, Profile('flat'))
-    coupled = replace(single, vessels=(feed, axi), inlets=(replace(inlet, vessel='f'),))
-    model = build_model(replace(coupled, solver=replace(coupled.solver, dt=0.01)))
-    model.step()
-    return time.perf_counter() - t0
+    taken = {}
+    for name, case in tiny_cases().items():
+        t0 = time.perf_counter()
+        if name == 'axisymmetric':
+            run_case_axisymmetric(case, n_r=2, cycles=1)
+        else:
+            _step(case)
+        taken[name] = time.perf_counter() - t0
+    return taken
+
+
+def _step(case: Case, steps: int = 2) -> None:
+    """Build the model of ``case`` and take ``steps`` steps, reading the probes after each."""
+    model = build_model(case)
+    for _ in range(steps):
+        model.step()
+        model.probe_values()
+
+
+def compiled_kernels() -> dict[str, int]:
+    """Kernels numba compiled in this process instead of loading them: name -> signatures.
+
+    Read from each dispatcher's cache statistics (a cache miss is a compilation); empty if
+    numba was never imported (the ahead-of-time module served every call).
+    """
+    if 'numba' not in sys.modules:
+        return {}
+    from numba.core.dispatcher import Dispatcher
+    found = {}
+    for name, module in list(sys.modules.items()):
+        if name.split('.')[0] != 'hemo_ros':
+            continue
+        for value in list(vars(module).values()):
+            if isinstance(value, Dispatcher) and value.stats.cache_misses:
+                key = f'{value.py_func.__module__}.{value.py_func.__name__}'
+                found[key] = len(value.stats.cache_misses)
+    return found
 
 
 def build_ahead_of_time(folder: Optional[Path] = None) -> Path:
@@ -92,7 +157,7 @@ def build_ahead_of_time(folder: Optional[Path] = None) -> Path:
 
 
 def main() -> None:
-    """Build the ahead-of-time module; if that fails, fill numba's JIT cache only."""
+    """Build the ahead-of-time module (or say why not), then fill numba's JIT cache."""
     t0 = time.perf_counter()
     try:
         path = build_ahead_of_time()
@@ -100,8 +165,9 @@ def main() -> None:
     except Exception as exc:   # no C compiler, read-only install: the JIT cache serves
         print(f'hemo_ros: the ahead-of-time step was not built ({type(exc).__name__}: {exc}); '
               f'runs use numba\'s cached JIT instead')
-        print(f'hemo_ros: compiled step ready in {warm_up():.1f} s')
-    print(f'hemo_ros: axisymmetric kernels ready in {warm_up_axisymmetric():.1f} s')
+    taken = warm_up_models()
+    each = ', '.join(f'{name} {s:.1f} s' for name, s in taken.items())
+    print(f'hemo_ros: kernels of every model compiled or loaded ({each})')
 
 
 if __name__ == '__main__':
