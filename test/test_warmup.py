@@ -25,7 +25,7 @@ from hemo_ros.solver.warmup import compiled_kernels
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / 'config' / 'cases'
 
-SCENARIOS = {   # every kind of action, all within the first beat, on a case with an inlet ...
+SCENARIOS = {   # every kind of action but inlet_waveform, on a case with an inlet ...
     'default': """
 actions:
   - {at: 0.0, heart_rate: 1.2, ramp: 0.5}
@@ -47,8 +47,8 @@ actions:
                          area_reduction: 0.5}}
 """,
 }
-# The tube laws need the parameters of their kind; Olufsen's are his (2000) Table 1.
-WALL_EXTRA = {'olufsen': dict(k1=2.0e7, k2=-2253.0, k3=8.65e5)}
+# Olufsen's tube law takes its own parameters: his (2000) Table 1 values in SI.
+WALL_EXTRA = {'olufsen': dict(k1=2.0e6, k2=-2253.0, k3=8.65e4)}
 
 
 def _runs(folder: Path) -> dict:
