@@ -43,14 +43,15 @@ def test_area_inverts_the_law_and_the_wave_speed_grows_as_the_root_of_pressure()
 def test_compiled_form_equals_the_law_and_its_derivative():
     ex = law()
     k, beta = ex.elastic_terms()
+    form = ExponentialTubeLaw.form
     for A in ex.A_ref * np.array([0.8, 0.99, 1.0, 1.01, 1.2, 1.5]):
-        p, dpdA, ok = kernels.tube_law(A, kernels.FORM_EXP, ex.A_ref[0], P_REF, k[0], beta[0])
+        p, dpdA, ok = kernels.tube_law(A, form, ex.A_ref[0], P_REF, k[0], beta[0])
         p_ref, dp_ref = ex.elastic_pressure(np.array([A]))
         assert ok and p == pytest.approx(p_ref[0], rel=1e-12)
         assert dpdA == pytest.approx(dp_ref[0], rel=1e-12)
         h = 1e-7 * A
-        fd = (kernels.tube_law(A + h, 3, ex.A_ref[0], P_REF, k[0], beta[0])[0]
-              - kernels.tube_law(A - h, 3, ex.A_ref[0], P_REF, k[0], beta[0])[0]) / (2 * h)
+        fd = (kernels.tube_law(A + h, form, ex.A_ref[0], P_REF, k[0], beta[0])[0]
+              - kernels.tube_law(A - h, form, ex.A_ref[0], P_REF, k[0], beta[0])[0]) / (2 * h)
         assert dpdA == pytest.approx(fd, rel=1e-6)
 
 

@@ -27,6 +27,8 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
+from hemo_ros.solver.models import registry
+
 MODULE = '_step_aot'
 HERE = Path(__file__).resolve().parent
 SOURCES = (HERE / 'kernels.py', HERE / 'circulation' / 'kernels.py')
@@ -44,7 +46,7 @@ def fingerprint() -> str:
     """Hash of what the module must match: the kernels' source, numba and Python, CPU flags."""
     from importlib.metadata import version
     h = hashlib.sha256()
-    for path in SOURCES:
+    for path in SOURCES + tuple(registry.sources()):    # with the shipped tube laws' files
         h.update(path.read_bytes())
     h.update(f'{version("numba")} {sys.version} {platform.machine()}'.encode())
     h.update(_cpu_flags().encode())

@@ -35,50 +35,20 @@ from __future__ import annotations
 import numpy as np
 
 from hemo_ros.solver.circulation.kernels import circuit_residual, circuit_values, valves_switched
-from hemo_ros.solver.jit import njit
+from hemo_ros.solver.jit import FAST, njit
+from hemo_ros.solver.models import registry
 
 A_, Q_, P_ = 0, 1, 2
-FORM_ROOT, FORM_OLUFSEN, FORM_GENT, FORM_EXP = 0, 1, 2, 3
 
 OK, NOT_CONVERGED, NOT_FINITE, AREA_NONPOSITIVE, PIVOT_LOST = 0, 1, 2, 3, 4
-# LLVM fast-math flags of the hot loops: fused multiply-adds, reciprocals and reordered sums
-# (round-off only); not 'nnan'/'ninf', so a NaN or inf still reaches the finiteness checks.
-FAST = {'contract', 'arcp', 'reassoc'}
 
 
 # --------------------------------------------------------------------------- tube laws
-@njit(cache=True, error_model='numpy', fastmath=FAST)
-def tube_law(A, form, A_ref, p0, k, jm):
-    """(p [Pa], dp/dA [Pa/m^2], in domain) of one node's tube law over the step.
-
-    ``form`` selects p = p0 + k (s - 1) (linear elastic and viscoelastic laws, with the
-    step's history in p0 and the effective stiffness in k), p0 + k (1 - 1/s) (Olufsen), the
-    Gent law p0 + k (1 - s^-4) / (jm - (s - 1/s)^2) or the exponential law
-    p0 + k (exp(jm (s - 1)) - 1) / jm for s >= 1, p0 + k (s - 1) below (``jm`` then holds
-    its exponent beta), with s = sqrt(A / A_ref); out of domain is an area beyond the Gent
-    law's limiting extensibility.
-    """
-    s = np.sqrt(A / A_ref)
-    if form == FORM_ROOT:
-        return p0 + k * (s - 1.0), 0.5 * k / (s * A_ref), True
-    if form == FORM_OLUFSEN:
-        so = 1.0 / s
-        return p0 + k * (1.0 - so), 0.5 * k * so / A, True
-    if form == FORM_EXP:
-        if s < 1.0:                      # below p_ref the linear law, C1 at s = 1
-            return p0 + k * (s - 1.0), 0.5 * k / (s * A_ref), True
-        e = np.exp(jm * (s - 1.0))
-        return p0 + k * (e - 1.0) / jm, 0.5 * k * e / (s * A_ref), True
-    x = s - 1.0 / s
-    den = jm - x * x
-    ok = den > 0.0
-    if not ok:
-        den = 1e-300
-    num = 1.0 - s ** -4
-    dnum = 4.0 * s ** -5
-    dden = -2.0 * x * (1.0 + s ** -2)
-    return (p0 + k * num / den, k * (dnum * den - num * dden) / (den * den) / (2.0 * s * A_ref),
-            ok)
+# tube_law(A, form, A_ref, p0, k, c) -> (p [Pa], dp/dA [Pa/m^2], in domain): one node's tube
+# law over the step, the compiled law of code ``form`` (p0, k: the step's terms; c: the
+# law's constant), dispatched over the shipped laws of the registry (models/registry.py).
+tube_law = registry.tube_law_dispatch(registry.shipped_forms())
+LINEAR = registry.WALL_MODELS['linear_elastic'].form   # p0 + k (s - 1)
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST)
@@ -90,8 +60,8 @@ def wall_pressure(A, form, A_ref, p0, k, jm, p, dpdA):
     n = A.size
     root = 0
     for i in range(n):
-        root += form[i] == FORM_ROOT
-    if root == n:           # every node p0 + k (s - 1): a loop without branches, vectorised
+        root += form[i] == LINEAR
+    if root == n:   # every node linear elastic: its law written out, a loop vectorised
         for i in range(n):
             s = np.sqrt(A[i] / A_ref[i])
             p[i] = p0[i] + k[i] * (s - 1.0)

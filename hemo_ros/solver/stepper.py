@@ -24,6 +24,7 @@ from hemo_ros.solver import aot, kernels
 from hemo_ros.solver.kernels import A_, P_
 from hemo_ros.solver.models.blood import BloodModel, blood_from_case
 from hemo_ros.solver.timestepping import TimeScheme
+from hemo_ros.solver.walls import step_kernels
 
 if TYPE_CHECKING:
     from hemo_ros.solver.simulation import Simulation
@@ -121,6 +122,7 @@ class CompiledStepper:
         self.bc = tuple(np.ascontiguousarray(a, dtype=np.int64) if isinstance(a, np.ndarray)
                         and a.dtype.kind == 'i' else a for a in self.bc) + (bnd.cz,)
         self.wall = walls.kernel_arrays()
+        self.kernels = step_kernels(self.wall[0])    # kernels, or a JIT copy with run-time laws
         self.ends = (bnd.end_nodes.astype(np.int64), bnd.end_side.astype(float),
                      bnd.nonrefl.nodes.astype(np.int64))
         self.node_delta = np.ascontiguousarray(sim.node_delta, dtype=float)
@@ -136,7 +138,8 @@ class CompiledStepper:
         self._scheme: tuple = (None, None)     # last time scheme and its arrays
         self.pat: tuple | None = None
         self._opts: tuple = (None, None)
-        self._newton_step = aot.Checked('newton_step', kernels.newton_step)
+        self._newton_step = (aot.Checked('newton_step', kernels.newton_step)
+                             if self.kernels is kernels else self.kernels.newton_step)
 
     @staticmethod
     def _rheology(sim: 'Simulation') -> tuple[np.ndarray, ...]:
@@ -210,7 +213,7 @@ class CompiledStepper:
         The compiled counterparts of ``Simulation._residual`` and ``_matrix`` for the step
         from the simulation's current state, for tests against that reference.
         """
-        sim = self.sim
+        sim, kernels = self.sim, self.kernels     # this network's compiled step
         coef, taus, wts = scheme_arrays(scheme)
         spatial = np.empty_like(self.spatial)
         ws = self.workspace()

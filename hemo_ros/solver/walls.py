@@ -2,14 +2,35 @@
 from __future__ import annotations
 
 import copy
+from types import ModuleType, SimpleNamespace
 from typing import Any
 
 import numpy as np
 
 from hemo_ros.case import Case, Wall
+from hemo_ros.solver import jit, kernels
+from hemo_ros.solver.models import registry
 from hemo_ros.solver.models.wall import WALL_MODELS, TubeLaw
 from hemo_ros.solver.models.wall_stress import wall_stress
 from hemo_ros.solver.network import NetworkMesh
+
+_VARIANTS: dict[int, SimpleNamespace] = {}   # number of registered laws -> JIT step
+
+
+def step_kernels(forms: np.ndarray) -> ModuleType | SimpleNamespace:
+    """The compiled step for nodal tube-law codes ``forms``.
+
+    :mod:`~hemo_ros.solver.kernels` itself (and so its ahead-of-time build) if every law is
+    shipped; else a JIT copy of its kernels whose dispatch has every registered law, compiled
+    on first call without numba's cache (see :mod:`hemo_ros.solver.models.registry`).
+    """
+    if all(registry.shipped(f) for f in set(forms.tolist())):
+        return kernels
+    n = len(registry.TUBE_LAWS)
+    if n not in _VARIANTS:
+        dispatch = registry.tube_law_dispatch(list(range(n)))
+        _VARIANTS[n] = jit.variant(vars(kernels), {'tube_law': dispatch})
+    return _VARIANTS[n]
 
 
 def _length_fraction(case: Case, mesh: NetworkMesh) -> list[np.ndarray]:

@@ -27,8 +27,29 @@ from typing import Sequence
 import numpy as np
 
 from hemo_ros.case import Wall
-from hemo_ros.solver.kernels import FORM_GENT
-from hemo_ros.solver.models.wall import WALL_MODELS, TubeLaw
+from hemo_ros.solver.jit import FAST, njit
+from hemo_ros.solver.models.registry import register_tube_law
+from hemo_ros.solver.models.wall import TubeLaw
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def gent_law(A, A_ref, p0, k, c):
+    """Gent law p = p0 + k (1 - s^-4) / (c - (s - 1/s)^2), s = sqrt(A / A_ref), c = J_m [-].
+
+    Returns (p [Pa], dp/dA [Pa/m^2], inside); outside is an area beyond the limiting
+    extensibility, (s - 1/s)^2 >= J_m.
+    """
+    s = np.sqrt(A / A_ref)
+    x = s - 1.0 / s
+    den = c - x * x
+    ok = den > 0.0
+    if not ok:
+        den = 1e-300
+    num = 1.0 - s ** -4
+    dnum = 4.0 * s ** -5
+    dden = -2.0 * x * (1.0 + s ** -2)
+    return (p0 + k * num / den, k * (dnum * den - num * dden) / (den * den) / (2.0 * s * A_ref),
+            ok)
 
 
 class GentTubeLaw(TubeLaw):
@@ -45,8 +66,6 @@ class GentTubeLaw(TubeLaw):
     thickness : ndarray, shape (nnodes,)
         Wall thickness H at the reference state [m].
     """
-
-    form = FORM_GENT
 
     def __init__(self, A_ref: np.ndarray, p_ref: np.ndarray, shear_modulus: np.ndarray,
                  jm: np.ndarray, thickness: np.ndarray) -> None:
@@ -120,4 +139,4 @@ class GentTubeLaw(TubeLaw):
         return self.A_ref * lam * lam
 
 
-WALL_MODELS.setdefault('gent', GentTubeLaw)
+register_tube_law('gent', GentTubeLaw, gent_law)

@@ -36,7 +36,8 @@ from hemo_ros.case import Wall, WallLayer
 
 # Module import (not names): wall.py imports this module while viscoelastic may be half-loaded.
 from hemo_ros.solver.models import viscoelastic as ve
-from hemo_ros.solver.models.wall import WALL_MODELS, TubeLaw
+from hemo_ros.solver.models.registry import register_tube_law
+from hemo_ros.solver.models.wall import TubeLaw, root_law
 
 
 @dataclass(frozen=True)
@@ -241,4 +242,4 @@ def lame_single_layer_stiffness(E: np.ndarray, poisson: np.ndarray, r_in: np.nda
     return E * (b2 - a2) / ((1.0 + poisson) * ((1.0 - 2.0 * poisson) * a2 + b2))
 
 
-WALL_MODELS.setdefault('two_layer', TwoLayerTubeLaw)
+register_tube_law('two_layer', TwoLayerTubeLaw, root_law)

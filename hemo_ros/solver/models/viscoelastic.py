@@ -46,7 +46,8 @@ from typing import Sequence
 import numpy as np
 
 from hemo_ros.case import Wall
-from hemo_ros.solver.models.wall import WALL_MODELS, TubeLaw, linear_elastic_stiffness
+from hemo_ros.solver.models.registry import register_tube_law
+from hemo_ros.solver.models.wall import TubeLaw, linear_elastic_stiffness, root_law
 
 
 @dataclass(frozen=True)
@@ -321,6 +322,6 @@ class KelvinVoigtTubeLaw(TubeLaw):
     pressure = TubeLaw.affine_pressure
 
 
-WALL_MODELS.setdefault('kelvin_voigt', KelvinVoigtTubeLaw)
-WALL_MODELS.setdefault('sls', StandardLinearSolidTubeLaw)
-WALL_MODELS.setdefault('prony', PronyTubeLaw)
+register_tube_law('kelvin_voigt', KelvinVoigtTubeLaw, root_law)
+register_tube_law('sls', StandardLinearSolidTubeLaw, root_law)
+register_tube_law('prony', PronyTubeLaw, root_law)

@@ -11,6 +11,8 @@ the solver evaluates all nodes of one wall kind in a single vectorised call. The
 * ``from_specs(walls, R_ref)`` (classmethod) builds the law for nodes whose case-file
   wall is ``walls[i]`` and reference radius ``R_ref[i]``.
 
+The compiled step evaluates each law through its compiled function (``root_law`` and the
+like below), registered with its class in :mod:`hemo_ros.solver.models.registry`, whose
 ``WALL_MODELS`` maps a case file's ``wall.type`` to its class.
 """
 from __future__ import annotations
@@ -20,7 +22,41 @@ from typing import Any, Sequence
 import numpy as np
 
 from hemo_ros.case import Wall
-from hemo_ros.solver.kernels import FORM_EXP, FORM_OLUFSEN, FORM_ROOT
+from hemo_ros.solver.jit import FAST, njit
+from hemo_ros.solver.models.registry import WALL_MODELS, register_tube_law  # noqa: F401
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def root_law(A, A_ref, p0, k, c):
+    """Linear elastic law p = p0 + k (s - 1), s = sqrt(A / A_ref): (p [Pa], dp/dA [Pa/m^2], True).
+
+    Over one step also the viscoelastic and layered laws (their history in p0, their
+    effective stiffness in k); ``c`` is unused.
+    """
+    s = np.sqrt(A / A_ref)
+    return p0 + k * (s - 1.0), 0.5 * k / (s * A_ref), True
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def olufsen_law(A, A_ref, p0, k, c):
+    """Olufsen's law p = p0 + k (1 - 1/s), s = sqrt(A / A_ref): (p [Pa], dp/dA [Pa/m^2], True)."""
+    so = 1.0 / np.sqrt(A / A_ref)
+    return p0 + k * (1.0 - so), 0.5 * k * so / A, True
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def exponential_law(A, A_ref, p0, k, c):
+    """Exponential law p = p0 + k (exp(c (s - 1)) - 1) / c for s >= 1, root_law below.
+
+    s = sqrt(A / A_ref), ``c`` the exponent beta [-]; returns (p [Pa], dp/dA [Pa/m^2], True).
+    """
+    s = np.sqrt(A / A_ref)
+    if s < 1.0:
+        return root_law(A, A_ref, p0, k, c)
+    e = np.exp(c * (s - 1.0))
+    # p0 - k (1 - e) / c is p0 + k (e - 1) / c to the bit; written so, LLVM does not merge the
+    # two branches' final sums, which would drop the fused multiply-add below p_ref
+    return p0 - k * (1.0 - e) / c, 0.5 * k * e / (s * A_ref), True
 
 
 class TubeLaw:
@@ -36,7 +72,7 @@ class TubeLaw:
         Reference pressure [Pa].
     """
 
-    form = FORM_ROOT   # shape of p(A) over one step, for the compiled step (kernels.py)
+    form: int   # code of the compiled law in the registry, set by register_tube_law
 
     def __init__(self, A_ref: np.ndarray, stiffness: np.ndarray, p_ref: np.ndarray) -> None:
         self.A_ref = np.asarray(A_ref, dtype=float)
@@ -115,8 +151,6 @@ class OlufsenTubeLaw(TubeLaw):
     material model of SimVascular's svOneDSolver.
     """
 
-    form = FORM_OLUFSEN
-
     @classmethod
     def from_specs(cls, walls: Sequence[Wall], R_ref: np.ndarray) -> 'OlufsenTubeLaw':
         """Olufsen law for nodes with case walls ``walls`` and radii ``R_ref`` [m]."""
@@ -149,8 +183,6 @@ class ExponentialTubeLaw(TubeLaw):
     E h / (R_ref (1 - nu^2)); below p_ref it is that linear law (C1 at p_ref), so a wall at
     low pressure keeps a finite stiffness instead of the exponential's vanishing one.
     """
-
-    form = FORM_EXP
 
     def __init__(self, A_ref: np.ndarray, stiffness: np.ndarray, p_ref: np.ndarray) -> None:
         super().__init__(A_ref, stiffness, p_ref)
@@ -203,12 +235,10 @@ def olufsen_stiffness(R_ref: np.ndarray, k1: float, k2: float, k3: float,
     return (k1 * np.exp(k2 * R_ref) + k3) / (1.0 - poisson ** 2)
 
 
-WALL_MODELS: dict[str, type[TubeLaw]] = {
-    'linear_elastic': TubeLaw,
-    'olufsen': OlufsenTubeLaw,
-    'exponential': ExponentialTubeLaw,
-}
+register_tube_law('linear_elastic', TubeLaw, root_law)
+register_tube_law('olufsen', OlufsenTubeLaw, olufsen_law)
+register_tube_law('exponential', ExponentialTubeLaw, exponential_law)
 
 # Issue-5 walls ('kelvin_voigt', 'sls', 'prony', 'two_layer', 'gent') subclass TubeLaw in their
-# own modules and add themselves to WALL_MODELS there; hemo_ros/solver/models/__init__.py
-# imports them, so the registry is complete whichever model module is imported first.
+# own modules and register themselves there; hemo_ros/solver/models/__init__.py imports them,
+# so the registry is complete whichever model module is imported first.
