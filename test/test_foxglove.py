@@ -68,8 +68,12 @@ def test_node_advertises_every_topic_with_ros2msg_schema_and_logged_cdr(ros_doma
     # the same bytes, with the same log times, as the MCAP log holds
     found = read_mcap(log)
     logged = {(m.log_time, m.data) for m in found.messages
-              if found.channels[m.channel_id].topic == 'probes/mid/pressure'}
+              if found.channels[m.channel_id].topic == '/probes/mid/pressure'}
     assert set(probes) <= logged
+    # one topic table: the log's output channels are the ones the bridge advertised
+    outputs = {c.topic for c in found.channels.values()} - {
+        '/inlet/waveform', '/inlet/flow', '/scenario/action'}
+    assert outputs == set(got.channels)
 
 
 

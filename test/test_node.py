@@ -153,13 +153,13 @@ def test_values_equal_offline_solver_in_fast_mode(listener, case_path, tmp_path)
         np.testing.assert_allclose(msg.fluid_pressure, ref[k][1]['mid'][0], rtol=1e-12,
                                    atol=1e-9)
     recorded = read_mcap(log)
-    for t_ns, _, d in recorded['segments/right/flow']:
+    for t_ns, _, d in recorded['/segments/right/flow']:
         k = round(t_ns * 1e-9 / DT)
         np.testing.assert_allclose(d.data, ref[k][0]['right'][1], rtol=1e-12, atol=1e-18)
-    assert len(recorded['segments/right/flow']) == len(ref)
+    assert len(recorded['/segments/right/flow']) == len(ref)
     # received arrays are recorded ones, in order (best effort may drop a few, never reorder)
     got = [np.asarray(m.data) for _, m in listener.messages('segments/right/flow')]
-    rec = [np.asarray(d.data) for _, _, d in recorded['segments/right/flow']]
+    rec = [np.asarray(d.data) for _, _, d in recorded['/segments/right/flow']]
     positions_in_log(got, rec)
 
 
@@ -192,15 +192,15 @@ def test_new_waveform_changes_downstream_flow_within_a_beat(listener, case_path,
     finally:
         assert node.stop() == 0, node.output()
     rec = read_mcap(log)
-    (t_in_ns, _, _), = rec['inlet/waveform']
+    (t_in_ns, _, _), = rec['/inlet/waveform']
     period = 1.0                                   # the test case's cycle [s]
-    epoch = rec['network'][0][0]                   # stamp of simulated t = 0 [ns]
+    epoch = rec['/network'][0][0]                   # stamp of simulated t = 0 [ns]
 
     def sim_ns(stamp):                             # stamp = epoch + t / rate_factor
         return round((stamp - epoch) * rate_factor)
     t_in = sim_ns(t_in_ns) * 1e-9
     boundary = np.ceil(t_in / period) * period     # adopted at the next beat boundary
-    flow = [(sim_ns(t), r, d) for t, r, d in rec['segments/left/flow']]
+    flow = [(sim_ns(t), r, d) for t, r, d in rec['/segments/left/flow']]
     before = _swing(flow, boundary - period, boundary)
     # the solver thread takes the message at its next step; one that arrives in the last
     # milliseconds of a beat is adopted at the boundary after, so look at both next beats
@@ -354,7 +354,7 @@ def test_signal_leaves_valid_mcap_with_every_received_message(listener, case_pat
     recorded = read_mcap(log)
     for topic in topics:
         rx = [bytes(m) for _, m in listener.messages(topic)]
-        rec = [raw for _, raw, _ in recorded[topic]]
+        rec = [raw for _, raw, _ in recorded['/' + topic]]       # logged resolved
         assert len(rec) >= len(rx) > 50
         # every received message is in the log, in order; compare decoded values (CDR padding
         # bytes are not defined) -- the node logs the very bytes it publishes
@@ -364,9 +364,9 @@ def test_signal_leaves_valid_mcap_with_every_received_message(listener, case_pat
         msg_type = Float64MultiArray if 'segments' in topic else FluidPressure
         assert deserialize_message(rx[-1], msg_type) == \
             deserialize_message(rec[positions[-1]], msg_type)
-    inputs = recorded['inlet/flow']
+    inputs = recorded['/inlet/flow']
     assert [d.data for _, _, d in inputs] == [1.5e-4]
-    assert 'network' in recorded and '/diagnostics' in recorded
+    assert '/network' in recorded and '/diagnostics' in recorded
 
 
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
@@ -470,8 +470,8 @@ def test_wall_stress_topics_follow_the_laplace_law(listener, case_path, tmp_path
     assert last.layout.dim[0].label == 'node', out
     # pair stress and pressure of the same frame by their stamp (the log time), from the log
     rec = read_mcap(log)
-    stress = {t: np.asarray(d.data) for t, _, d in rec['segments/parent/hoop_stress']}
-    pressure = {t: np.asarray(d.data) for t, _, d in rec['segments/parent/pressure']}
+    stress = {t: np.asarray(d.data) for t, _, d in rec['/segments/parent/hoop_stress']}
+    pressure = {t: np.asarray(d.data) for t, _, d in rec['/segments/parent/pressure']}
     assert len(stress) > 5 and stress.keys() == pressure.keys()
     positions_in_log([np.asarray(m.data) for _, m in
                       listener.messages('segments/parent/hoop_stress')], list(stress.values()))

@@ -129,7 +129,7 @@ def test_axisymmetric_segment_publishes_wss_and_profiles(listener, tmp_path):
     # the stamps are simulated time (realtime:=false): the log pairs every frame's topics by
     # stamp, and the same code on the same inputs equals the offline model to round-off
     rec = read_mcap(log)
-    frames = {topic: {round(t * 1e-9 / DT): _value(d) for t, _, d in rec[topic]}
+    frames = {topic: {round(t * 1e-9 / DT): _value(d) for t, _, d in rec['/' + topic]}
               for topic in topics}
     for topic, by_step in frames.items():
         assert sorted(by_step) == sorted(ref), topic          # every frame logged, once

@@ -54,13 +54,13 @@ def test_adult_node_publishes_heart_blocks_and_vitals(listener, tmp_path):
     assert set(CHAMBERS) <= set(blocks) and 'volume' in blocks['LV']
     assert 'ejection_fraction' in net['topics']['vitals']
     data = read_mcap(log)
-    lv_p = [m.fluid_pressure for _, _, m in data['blocks/LV/pressure']]
-    lv_v = [m.data for _, _, m in data['blocks/LV/volume']]
+    lv_p = [m.fluid_pressure for _, _, m in data['/blocks/LV/pressure']]
+    lv_v = [m.data for _, _, m in data['/blocks/LV/volume']]
     assert len(lv_p) == len(lv_v) > 100
     assert 80 * MMHG < max(lv_p) < 160 * MMHG and min(lv_p) < 15 * MMHG
     assert 20e-6 < min(lv_v) < max(lv_v) < 200e-6
-    ef = [m.data for _, _, m in data['vitals/ejection_fraction']]
-    bv = [m.data for _, _, m in data['vitals/blood_volume']]
+    ef = [m.data for _, _, m in data['/vitals/ejection_fraction']]
+    bv = [m.data for _, _, m in data['/vitals/blood_volume']]
     assert ef and 0.3 < ef[-1] < 0.8 and 4.5e-3 < bv[-1] < 5.5e-3
     assert 'inlet/waveform rejected' in out and 'has a heart' in out
 
@@ -86,15 +86,15 @@ def test_adult_node_publishes_the_bedside_monitor_and_exports_wfdb(listener, tmp
     stamps = {}
     for topic, rate in (('monitor/ecg', 500), ('monitor/abp', 125), ('monitor/pleth', 125)):
         ns = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
-                       for _, _, m in data[topic]])
+                       for _, _, m in data['/' + topic]])
         assert 3.9 * rate < ns.size <= 4.0 * rate + 2
         assert np.all(np.abs(np.diff(ns) - 1e9 / rate) <= 1)     # every sample, on its grid
         stamps[topic] = ns
-    ecg = np.array([m.position[0] for _, _, m in data['monitor/ecg']])
+    ecg = np.array([m.position[0] for _, _, m in data['/monitor/ecg']])
     assert 0.9e-3 < ecg.max() < 1.6e-3 and -0.6e-3 < ecg.min() < -0.2e-3      # volts
-    r_peaks = [m for _, _, m in data['monitor/r_peak']]
+    r_peaks = [m for _, _, m in data['/monitor/r_peak']]
     assert len(r_peaks) >= 4 and {h.frame_id for h in r_peaks} == {'N'}
-    pat = [m.data for _, _, m in data['vitals/pulse_arrival_time']]
+    pat = [m.data for _, _, m in data['/vitals/pulse_arrival_time']]
     assert len(pat) >= 3 and all(0.15 < p < 0.3 for p in pat)
     assert main(['export', str(log), '--format', 'wfdb', '--out-dir', str(tmp_path / 'wf'),
                  '--probe', 'brachial']) == 0
@@ -104,7 +104,7 @@ def test_adult_node_publishes_the_bedside_monitor_and_exports_wfdb(listener, tmp
                                        ('PLETH', 'monitor/pleth'))):
         unit, si, resolution = signal_unit(name)
         logged = np.array([getattr(m, 'fluid_pressure', None) or m.position[0]
-                           for _, _, m in data[topic]]) / si
+                           for _, _, m in data['/' + topic]]) / si
         got = rec.e_p_signal[k]
         first = int(np.searchsorted(stamps[topic], stamps['monitor/abp'][0]))
         assert np.max(np.abs(got - logged[first:first + got.size])) <= resolution + 1e-9

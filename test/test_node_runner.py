@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from ros_helpers import FakeDivergence, FakeSimulation
 
-from hemo_ros.ros.runner import RunnerConfig, SolverRunner
+from hemo_ros.ros.runner import Monitors, RunnerConfig, SolverRunner
 
 
 def _wait_finished(runner, timeout=10.0):
@@ -22,6 +22,17 @@ def _wait_finished(runner, timeout=10.0):
     if runner.running:
         runner.stop()
         raise AssertionError(f'runner still running after {timeout:g} s: {runner.stats()}')
+
+
+class _Slack:
+    """Records the deadlines the runner hands its sink (what ``Sink.send_until`` gets)."""
+
+    def __init__(self):
+        self.deadlines = []
+
+    def send_until(self, deadline):
+        self.deadlines.append(deadline)
+        return 0
 
 
 def _run(sim, config, publish=None, timeout=10.0):
@@ -61,12 +72,13 @@ def test_realtime_never_runs_ahead_of_the_wall_clock():
 def test_pacing_lead_runs_steps_in_bursts_never_more_than_the_lead_ahead():
     """With lead_s the thread sleeps once per burst, and no frame leaves lead_s before its time."""
     lead, dt = 0.02, 1e-3
-    published, sleeps = [], []
+    published, slack = [], _Slack()
+    sleeps = slack.deadlines
     sim = FakeSimulation(dt=dt)
     runner = SolverRunner(sim, RunnerConfig(realtime=True, publish_every=5, max_sim_time=0.3,
                                             lead_s=lead),
                           lambda frame: published.append((time.monotonic(), frame.step)),
-                          lambda level, text: None, idle=sleeps.append)
+                          lambda level, text: None, sink=slack)
     t0 = time.monotonic()
     runner.start()
     _wait_finished(runner, 10.0)
@@ -214,11 +226,12 @@ def test_fields_every_copies_segment_fields_into_every_nth_frame():
     assert all(f.probes for f in frames)
 
 
-def test_idle_callback_gets_the_slack_and_a_final_call():
-    deadlines = []
+def test_the_sink_gets_the_slack_and_a_final_call():
+    slack = _Slack()
+    deadlines = slack.deadlines
     sim = FakeSimulation(dt=2e-3)
     runner = SolverRunner(sim, RunnerConfig(realtime=True, publish_every=5, max_sim_time=0.05),
-                          lambda frame: None, idle=deadlines.append)
+                          lambda frame: None, sink=slack)
     runner.start()
     _wait_finished(runner, 10.0)
     runner.stop()
@@ -227,10 +240,15 @@ def test_idle_callback_gets_the_slack_and_a_final_call():
     assert deadlines[-1] == float('inf')          # what is still queued goes out at the end
 
 class _Observer:
-    """Records what the runner tells a step observer (a BeatMonitor in the node)."""
+    """Records what the runner tells a step observer (a BeatMonitor in the node); its
+    ``pop()`` hands out the times of the steps since the last frame, as finished beats."""
 
     def __init__(self, sim):
-        self.sim, self.steps, self.restores = sim, [], []
+        self.sim, self.steps, self.restores, self.popped = sim, [], [], 0
+
+    def pop(self):
+        out, self.popped = self.steps[self.popped:], len(self.steps)
+        return out
 
     def after_step(self):
         self.steps.append(self.sim.t)
@@ -243,11 +261,10 @@ def test_observer_sees_every_step_and_every_restore_and_max_sim_time_counts_from
     sim = FakeSimulation(dt=1e-3, diverge_at=(1025,))
     for _ in range(1000):                     # a settled model: it starts at t = 1 s
         sim.step()
-    observer = _Observer(sim)
+    observer, frames = _Observer(sim), []
     runner = SolverRunner(sim, RunnerConfig(realtime=False, publish_every=10, max_sim_time=0.06),
-                          lambda f: None, divergence_error=FakeDivergence)
-    runner.observer = observer
-    runner.start()
+                          frames.append, divergence_error=FakeDivergence)
+    runner.start(Monitors(beats=observer))
     _wait_finished(runner)
     # 60 steps after the start at t = 1 s, steps 1021..1025 redone after the rewind to the
     # frame at step 1020: the observer saw each step taken and the restore
@@ -255,6 +272,9 @@ def test_observer_sees_every_step_and_every_restore_and_max_sim_time_counts_from
     assert observer.restores == [1.02]
     np.testing.assert_allclose(observer.steps, np.r_[np.arange(1001, 1026), np.arange(1021, 1061)]
                                * 1e-3)
+    # each frame carries what the monitor finished since the previous frame, nothing twice
+    np.testing.assert_allclose(np.concatenate([f.beats for f in frames]), observer.steps)
+    assert frames[0].beats == [] and frames[0].bedside is None
 
 
 def test_an_exception_in_a_command_is_a_fault_rewound_and_the_run_goes_on():

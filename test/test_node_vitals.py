@@ -47,7 +47,8 @@ def settled_beat(case_file: Path):
 
 def _beats(log: dict, topic: str) -> list:
     """[(stamp ns, value)] of a vitals topic in an MCAP log."""
-    return [(t, getattr(d, 'fluid_pressure', getattr(d, 'data', None))) for t, _, d in log[topic]]
+    return [(t, getattr(d, 'fluid_pressure', getattr(d, 'data', None)))
+            for t, _, d in log['/' + topic]]          # logged under the resolved name
 
 
 def _diags(listener: Listener, name: str = '/hemo_node: solver') -> list[dict]:
@@ -88,13 +89,13 @@ def test_vitals_on_the_topics_are_the_beats_of_the_logged_waveform(listener, tmp
         assert node.stop() == 0, out
     assert 'patient live at' in out and 'settling beats' in out, out
     log = read_mcap(log_path)
-    stamps = np.array([t for t, _, _ in log['probes/aorta_mid/pressure']])
+    stamps = np.array([t for t, _, _ in log['/probes/aorta_mid/pressure']])
     live_ns = stamps[0]
     diag = _diags(listener)[-1]
     assert diag['live'] == 'True' and int(diag['settle_beats']) >= 2
     assert float(diag['live_since_sim_time']) == pytest.approx(live_ns * 1e-9, abs=1e-4)
     # the network description lists every vitals topic
-    net = json.loads(log['network'][0][2].data)['topics']['vitals']
+    net = json.loads(log['/network'][0][2].data)['topics']['vitals']
     assert net['probes']['aorta_mid'] == {k: f'probes/aorta_mid/{k}'
                                           for k in ('systolic', 'diastolic', 'mean')}
     assert net['pulse_wave_velocity'] == 'vitals/pulse_wave_velocity'
@@ -106,7 +107,7 @@ def test_vitals_on_the_topics_are_the_beats_of_the_logged_waveform(listener, tmp
         [v for _, v in _beats(log, 'vitals/heart_rate')]
     starts = [live_ns] + ends[:-1]
     t_s = stamps * 1e-9
-    inflow = np.array([d.data[0] for _, _, d in log['segments/parent/flow']])
+    inflow = np.array([d.data[0] for _, _, d in log['/segments/parent/flow']])
     for k, (t0, t1) in enumerate(zip(starts, ends)):
         in_beat = (stamps >= t0) & (stamps < t1)
         assert in_beat.sum() == round(PERIOD / dt)
@@ -118,7 +119,7 @@ def test_vitals_on_the_topics_are_the_beats_of_the_logged_waveform(listener, tmp
         assert _beats(log, 'vitals/cardiac_output')[k][1] == pytest.approx(sv / PERIOD,
                                                                           rel=1e-9)
         for name in PROBES:
-            p = np.array([d.fluid_pressure for _, _, d in log[f'probes/{name}/pressure']])
+            p = np.array([d.fluid_pressure for _, _, d in log[f'/probes/{name}/pressure']])
             got = {kind: _beats(log, f'probes/{name}/{kind}')[k]
                    for kind in ('systolic', 'diastolic', 'mean')}
             assert {v[0] for v in got.values()} == {t1}          # stamped at the beat's end

@@ -1,10 +1,13 @@
 """Export a hemo_node MCAP log to CSV tables and PNG plots (``hemo-sim export FILE.mcap``).
 
 Needs no ROS installation: messages are decoded with ``mcap_ros2`` from the schemas stored in
-the file. Times in every table are seconds since the ``network`` description, which the
-node publishes when the patient goes live, at its first sample (logs without one: since the
-first message). A file that was never closed (writer killed) is read up to its last complete
-record (:func:`hemo_ros.io.mcap_recover.read_mcap`).
+the file. Topics are named as the node declared them (``probes/mid/pressure``): a log holds
+resolved names (``/bed7/probes/mid/pressure``, as rosbag2 records them), older logs relative
+ones, and both export alike (:func:`node_namespace`). Times in every table are seconds since
+the ``network`` description, which the node publishes when the patient goes live, at its
+first sample (logs without one: since the first message). A file that was never closed
+(writer killed) is read up to its last complete record
+(:func:`hemo_ros.io.mcap_recover.read_mcap`).
 
 Files written to ``out_dir``:
 
@@ -25,7 +28,7 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Any, Union
+from typing import Any, Iterable, Union
 
 import numpy as np
 
@@ -33,12 +36,44 @@ from hemo_ros.io.mcap_recover import McapContents, decoded_messages, read_mcap
 from hemo_ros.units import MMHG
 
 
+def node_namespace(topics: Iterable[str]) -> str:
+    """Namespace of the node that wrote a log, with its trailing ``/``, from its ``network``.
+
+    ``'/bed7/'`` for ``/bed7/network``, ``'/'`` for ``/network``; ``''`` when the log has no
+    ``network`` or names it relatively (logs written before channels carried resolved names).
+    """
+    for topic in topics:
+        if topic.endswith('/network'):
+            return topic[:-len('network')]
+    return ''
+
+
+def relative_topic(topic: str, namespace: str) -> str:
+    """``topic`` as the node declared it: without ``namespace`` (absolute names outside it)."""
+    return topic[len(namespace):] if namespace and topic.startswith(namespace) else topic
+
+
+def same_topic(logged: str, wanted: str) -> bool:
+    """True if a log's channel ``logged`` is the topic ``wanted``.
+
+    Equal names match; a relative name on either side matches the absolute name that ends
+    with it (``probes/mid/pressure`` and ``/bed7/probes/mid/pressure``), so a relative name
+    finds a topic in logs of any namespace and in old logs of relative names.
+    """
+    if logged == wanted:
+        return True
+    if not wanted.startswith('/'):
+        return logged.endswith('/' + wanted)
+    return not logged.startswith('/') and wanted.endswith('/' + logged)
+
+
 def _by_topic(found: McapContents) -> dict[str, tuple[str, list[tuple[int, Any]]]]:
-    """{topic: (schema name, [(log_time_ns, decoded message)])} in log-time order."""
+    """{declared topic: (schema name, [(log_time_ns, decoded message)])} in log-time order."""
     out: dict[str, tuple[str, list]] = {}
     for schema, channel, message, decoded in decoded_messages(found):
         out.setdefault(channel.topic, (schema.name, []))[1].append((message.log_time, decoded))
-    return out
+    namespace = node_namespace(out)
+    return {relative_topic(topic, namespace): items for topic, items in out.items()}
 
 
 def _file_name(topic: str) -> str:

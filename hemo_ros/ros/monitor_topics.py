@@ -1,6 +1,7 @@
 """Bedside-monitor topics of hemo_node: ECG, arterial line and PPG, one message per sample.
 
-Topics (relative names; SI units; sensor QoS for the waveforms, reliable for the beats)::
+Topics (rows of :mod:`hemo_ros.ros.topics`; SI units; sensor QoS for the waveforms, reliable
+for the beats)::
 
     monitor/ecg        sensor_msgs/JointState, 500 Hz: name ['II'], position [V] (lead II)
     monitor/abp        sensor_msgs/FluidPressure, 125 Hz [Pa]: the radial arterial line
@@ -26,58 +27,38 @@ from __future__ import annotations
 from functools import partial
 from typing import Any, Callable, Optional
 
-from rclpy.node import Node
-from sensor_msgs.msg import FluidPressure, JointState
-from std_msgs.msg import Float64, Header
-
-from hemo_ros.bedside.monitor import ARTERIAL_RATE, ECG_RATE, BedsideMonitor
+from hemo_ros.bedside.monitor import ARTERIAL_RATE, ECG_RATE, MonitorChunk
 from hemo_ros.io import cdr
-from hemo_ros.io.mcap_log import McapLogger
-from hemo_ros.ros import qos
+from hemo_ros.ros.sink import Channel, Sink
+from hemo_ros.ros.topics import BY_NAME, TopicSet
 
-_JOINT = 'sensor_msgs/msg/JointState'
-_FLUID = 'sensor_msgs/msg/FluidPressure'
-_FLOAT = 'std_msgs/msg/Float64'
-_HEADER = 'std_msgs/msg/Header'
-WAVEFORMS = {'II': ('monitor/ecg', JointState, _JOINT),
-             'ABP': ('monitor/abp', FluidPressure, _FLUID),
-             'PLETH': ('monitor/pleth', JointState, _JOINT)}
-BEATS = {'r_peak': ('monitor/r_peak', Header, _HEADER),
-         'pulse_arrival_time': ('vitals/pulse_arrival_time', Float64, _FLOAT),
-         'pulse_transit_time': ('vitals/pulse_transit_time', Float64, _FLOAT),
-         'respiratory_rate': ('vitals/respiratory_rate', Float64, _FLOAT)}
-
-# put(publisher, topic, CDR bytes or encoder, stamp [ns], type name): queue one message
-Put = Callable[[Any, str, Any, int, str], None]
+#: Signal of the bedside monitor -> its row of the topic table.
+WAVEFORMS = {'II': BY_NAME['monitor/ecg'], 'ABP': BY_NAME['monitor/abp'],
+             'PLETH': BY_NAME['monitor/pleth']}
+BEATS = {key: BY_NAME[name] for key, name in (
+    ('r_peak', 'monitor/r_peak'), ('pulse_arrival_time', 'vitals/pulse_arrival_time'),
+    ('pulse_transit_time', 'vitals/pulse_transit_time'),
+    ('respiratory_rate', 'vitals/respiratory_rate'))}
 
 
 class MonitorTopics:
-    """Publishers of a bedside monitor's waveforms and per-beat values on ``node``.
+    """The bedside monitor's channels of a node's :class:`~hemo_ros.ros.topics.TopicSet`.
 
     ``sites`` = (arterial-line probe, PPG outlet vessel) of the case
-    (:func:`~hemo_ros.bedside.monitor.finger_sites`); :attr:`monitor` is set when the patient
-    goes live.
+    (:func:`~hemo_ros.bedside.monitor.finger_sites`); ``respiration_rate`` [Hz] is the
+    scenario's breathing rate, None where it models none.
     """
 
-    def __init__(self, node: Node, sites: tuple[str, str], depth: int) -> None:
+    def __init__(self, topics: TopicSet, sites: tuple[str, str],
+                 respiration_rate: Optional[float] = None) -> None:
         self.sites = sites
-        self.monitor: Optional[BedsideMonitor] = None
-        self._sensor, self._reliable = qos.sensor_qos(depth), qos.reliable_qos(depth)
-        self.waves = {key: (node.create_publisher(kind, topic, self._sensor), topic, type_name)
-                      for key, (topic, kind, type_name) in WAVEFORMS.items()}
-        self.beats = {key: (node.create_publisher(kind, topic, self._reliable), topic, type_name)
-                      for key, (topic, kind, type_name) in BEATS.items()}
-
-    def add_channels(self, log: McapLogger) -> None:
-        """Register every monitor topic in the MCAP log."""
-        for group, profile in ((self.waves, self._sensor), (self.beats, self._reliable)):
-            for _, topic, type_name in group.values():
-                log.add_channel(topic, type_name, qos.qos_yaml(profile))
+        self.respiration_rate = respiration_rate
+        self.waves: dict[str, Channel] = {key: topics.get(row) for key, row in WAVEFORMS.items()}
+        self.beats: dict[str, Channel] = {key: topics.get(row) for key, row in BEATS.items()}
 
     def description(self) -> dict:
-        """The ``monitor`` entry of the node's ``network`` description."""
+        """What the ``monitor`` entry of the ``network`` description says beside the topics."""
         return {
-            **{key: topic for key, (_, topic, _) in (*self.waves.items(), *self.beats.items())},
             'rates_hz': {'II': ECG_RATE, 'ABP': ARTERIAL_RATE, 'PLETH': ARTERIAL_RATE},
             'units': {'II': 'V', 'ABP': 'Pa', 'PLETH': '1', 'pulse_arrival_time': 's',
                       'pulse_transit_time': 's', 'respiratory_rate': 'Hz'},
@@ -92,32 +73,27 @@ class MonitorTopics:
                           'pulse transit time: aortic valve opening to the PPG foot; '
                           'respiratory rate: only where a scenario models respiration'}
 
-    def publish(self, put: Put, stamp_ns: Callable[[float], int]) -> None:
-        """Queue the monitor's new samples and beats, each stamped ``stamp_ns(its time)``."""
-        if self.monitor is None:
+    def publish(self, chunk: Optional[MonitorChunk], sink: Sink,
+                stamp_ns: Callable[[float], int]) -> None:
+        """Queue a chunk's samples and beats, each stamped ``stamp_ns(its time)``."""
+        if chunk is None:
             return
-        chunk = self.monitor.pop()
-        for key, (pub, topic, type_name) in self.waves.items():
+        for key, channel in self.waves.items():
             s = chunk.signals[key]
             for t, v in zip(s.t.tolist(), s.values.tolist()):
                 t_ns = stamp_ns(t)
-                data = (cdr.fluid_pressure(v, t_ns, self.sites[0]) if key == 'ABP'
-                        else cdr.joint_state(v, t_ns, key))
-                put(pub, topic, data, t_ns, type_name)
+                sink.put(channel, cdr.fluid_pressure(v, t_ns, self.sites[0]) if key == 'ABP'
+                         else cdr.joint_state(v, t_ns, key), t_ns)
+        beats = self.beats
         for r in chunk.r_peaks:
-            self._beat('r_peak', r, partial(cdr.header, stamp_ns(r), 'N'), put, stamp_ns)
+            sink.put(beats['r_peak'], partial(cdr.header, stamp_ns(r), 'N'), stamp_ns(r))
         for r, pat, ptt in chunk.pulse_arrival:
-            self._beat('pulse_arrival_time', r + pat, cdr.float64(pat), put, stamp_ns)
+            t_ns = stamp_ns(r + pat)
+            sink.put(beats['pulse_arrival_time'], cdr.float64(pat), t_ns)
             if ptt is not None:
-                self._beat('pulse_transit_time', r + pat, cdr.float64(ptt), put, stamp_ns)
-            if self.monitor.respiration_rate:
-                self._beat('respiratory_rate', r + pat, cdr.float64(
-                    self.monitor.respiration_rate), put, stamp_ns)
-
-    def _beat(self, key: str, t: float, data: Any, put: Put,
-              stamp_ns: Callable[[float], int]) -> None:
-        pub, topic, type_name = self.beats[key]
-        put(pub, topic, data, stamp_ns(t), type_name)
+                sink.put(beats['pulse_transit_time'], cdr.float64(ptt), t_ns)
+            if self.respiration_rate:
+                sink.put(beats['respiratory_rate'], cdr.float64(self.respiration_rate), t_ns)
 
 
 def respiration_rate(player: Optional[Any]) -> Optional[float]:

@@ -8,7 +8,8 @@ waveforms and streamed inlet flow, and logs everything it publishes or accepts t
 (crash-safe: chunks flushed every ``mcap_chunk_interval_s``). With ``foxglove_port`` it also
 serves every published topic, the same CDR bytes, to the Foxglove app over a WebSocket.
 
-Topics (relative names, so they can be remapped; SI units)::
+Topics (the table of :mod:`hemo_ros.ros.topics`, which also writes the one in docs/node.md;
+relative names, so they can be remapped; SI units; logged under their resolved names)::
 
     segments/<name>/pressure, segments/<name>/flow   std_msgs/Float64MultiArray, dim 'node'
     probes/<name>/pressure                           sensor_msgs/FluidPressure
@@ -55,16 +56,13 @@ import threading
 import time
 from typing import Any, Optional
 
-from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message, serialize_message
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64, Float64MultiArray, String
 
 from hemo_ros.bedside.monitor import BedsideMonitor, finger_sites
@@ -72,19 +70,29 @@ from hemo_ros.io import cdr, messages
 from hemo_ros.io.mcap_log import McapLogger
 from hemo_ros.io.paths import output_problem
 from hemo_ros.io.state_cache import state_key
-from hemo_ros.ros import qos
 from hemo_ros.ros.monitor_topics import MonitorTopics, respiration_rate
-from hemo_ros.ros.outbox import Outbox
 from hemo_ros.ros.parameters import PARAMETERS, SCALES, check_value, declare
-from hemo_ros.ros.runner import Frame, RunnerConfig, SolverRunner
+from hemo_ros.ros.runner import Frame, Monitors, RunnerConfig, SolverRunner
 from hemo_ros.ros.scenario_topics import ScenarioTopics
 from hemo_ros.ros.settling import Settler, SettleReport
+from hemo_ros.ros.sink import Sink
+from hemo_ros.ros.topics import (
+    BY_NAME,
+    CLOCK,
+    DIAGNOSTICS,
+    FLOW,
+    NETWORK,
+    WAVEFORM,
+    Items,
+    TopicSet,
+    topic_token,
+)
 from hemo_ros.ros.vitals_topics import VitalsTopics
+from hemo_ros.solver.vitals import pwv_pair
+
+__all__ = ['HemoNode', 'main', 'resolve_case', 'topic_token']
 
 MONITOR_BUDGET = 2000.0   # segment-array messages per second a default node may emit [1/s]
-_ARRAY = 'std_msgs/msg/Float64MultiArray'
-_FLUID = 'sensor_msgs/msg/FluidPressure'
-_FLOAT = 'std_msgs/msg/Float64'
 OK, WARN, ERROR = 0, 1, 2   # diagnostic_msgs/DiagnosticStatus levels
 EXIT_SOLVER_FAILED = 3      # exit status after the solver thread gave up (reported first)
 
@@ -125,12 +133,6 @@ def resolve_case(value: str) -> Path:
                      f"'case' (searched {[str(d) for d in case_dirs()]})")
 
 
-def topic_token(name: str) -> str:
-    """A segment or probe name made valid as one ROS topic token."""
-    token = re.sub(r'[^A-Za-z0-9_]', '_', name)
-    return token if token and not token[0].isdigit() else f'n_{token}'
-
-
 class HemoNode(Node):
     """ROS 2 node running the blood-flow solver as a live virtual patient.
 
@@ -144,17 +146,17 @@ class HemoNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('hemo_node', **kwargs)
         self._declare()
-        self._rejected = {'inlet/waveform': 0, 'inlet/flow': 0}
+        self._rejected = {WAVEFORM.name: 0, FLOW.name: 0}
         self._warned: dict[tuple[str, str], tuple[float, int]] = {}
         self._lock = threading.Lock()
         self._build_simulation()
         self._log_file: Optional[McapLogger] = None
         self._foxglove: Optional[Any] = None
-        self._make_publishers()
+        self._make_topics()
         self._open_foxglove()       # first: a busy port stops the node before a log is opened
         self._open_log()
-        self._outbox = Outbox(self._log_file, max_backlog=3 * self._frame_messages(),
-                              forward=None if self._foxglove is None else self._to_foxglove)
+        self._sink = Sink(self._log_file, self._foxglove, max_backlog=3 * self._frame_messages())
+        self._make_runner()
         self._make_subscriptions()
         self._scenario = ScenarioTopics(self, self.runner, int(self._p('qos_depth')),
                                         self._record_input)
@@ -166,8 +168,8 @@ class HemoNode(Node):
                                     self._case, self.sim.dt, {n: self._p(n) for n in SCALES}))
         self._settler.start()
         self.get_logger().info(
-            f'case {self.case_path.name}: {len(self._seg_topics)} segments, '
-            f'{len(self._probe_pubs)} probes, dt={self.sim.dt:g} s, '
+            f'case {self.case_path.name}: {len(self.sim.segment_names)} segments, '
+            f'{len(self._probes)} probes, dt={self.sim.dt:g} s, '
             f'publish {self.publish_rate:g} Hz (segments {self.segment_rate:g} Hz), '
             f"{'real time' if self.realtime else 'as fast as possible, /clock'}"
             + (f', logging to {self._log_file.path}' if self._log_file else '')
@@ -208,7 +210,7 @@ class HemoNode(Node):
         seg_rate = self._p('segment_rate_hz') or min(self.publish_rate, MONITOR_BUDGET / arrays)
         self._seg_every = max(1, round(self.publish_rate / seg_rate))
         self.segment_rate = self.publish_rate / self._seg_every
-        config = RunnerConfig(realtime=self.realtime, publish_every=every,
+        self._config = RunnerConfig(realtime=self.realtime, publish_every=every,
                               fields_every=self._seg_every, nice=int(self._p('solver_nice')),
                               lead_s=float(self._p('pacing_lead_s')),
                               rate_factor=float(self._p('rate_factor')),
@@ -219,92 +221,64 @@ class HemoNode(Node):
                               case_waveform=None if not case.inlets else (
                                   np.asarray(case.inlets[0].t, float),
                                   np.asarray(case.inlets[0].values, float)))
-        self.runner = SolverRunner(self.sim, config, self._publish_frame, self._runner_log,
-                                   divergence_error=SolverDivergence,
-                                   idle=lambda deadline: self._outbox.send_until(deadline))
         self._epoch_ns = time.time_ns() if self.realtime else 0
         self._frames = 0
         self.failure = ''        # set once /diagnostics reported a failed solver thread
         self._failure_reports = 0
 
-    def _make_publishers(self) -> None:
-        depth = int(self._p('qos_depth'))
-        self._qos = {'sensor': qos.sensor_qos(depth), 'reliable': qos.reliable_qos(depth),
-                     'latched': qos.latched_qos()}
-        self._seg_topics: dict[str, tuple[Any, str, Any, str]] = {}
-        for name in self.sim.segment_names:
-            base = f'segments/{topic_token(name)}'
-            self._seg_topics[name] = (
-                self.create_publisher(Float64MultiArray, f'{base}/pressure', self._qos['sensor']),
-                f'{base}/pressure',
-                self.create_publisher(Float64MultiArray, f'{base}/flow', self._qos['sensor']),
-                f'{base}/flow')
+    def _make_runner(self) -> None:
+        """The solver thread: frames to :meth:`_queue_frame`, its slack to the sink."""
+        self.runner = SolverRunner(self.sim, self._config, self._queue_frame, self._runner_log,
+                                   divergence_error=self._divergence_error, sink=self._sink)
+
+    def _make_topics(self) -> None:
+        """Publishers and channels of every row of the topic table this node has."""
         wanted = [s.strip() for s in self._p('probes').split(',') if s.strip()]
         unknown = sorted(set(wanted) - set(self.sim.probe_names))
         if unknown:
             raise ValueError(f'probes {unknown} are not in the case; choose from '
                              f'{list(self.sim.probe_names)} or leave probes empty for all')
-        self._probe_pubs = {
-            name: (self.create_publisher(FluidPressure, f'probes/{topic_token(name)}/pressure',
-                                         self._qos['sensor']),
-                   f'probes/{topic_token(name)}/pressure')
-            for name in (wanted or self.sim.probe_names)}
-        self._axi_publishers()
-        self._hoop_pubs = {
-            name: (self.create_publisher(Float64MultiArray, topic, self._qos['sensor']), topic)
-            for name in (self.sim.segment_names if self._hoop else ())
-            for topic in [f'segments/{topic_token(name)}/hoop_stress']}
-        self._block_publishers()
-        self._vitals = VitalsTopics(self, self._case, list(self._probe_pubs),
-                                    {n: topic_token(n) for n in self._probe_pubs}, depth)
-        self._monitor_topics = self._monitor_publishers(depth)
-        self._network_pub = self.create_publisher(String, 'network', self._qos['latched'])
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics',
-                                               self._qos['reliable'])
-        self._clock_pub = (None if self.realtime else
-                           self.create_publisher(Clock, '/clock', self._qos['reliable']))
+        self._probes = wanted or list(self.sim.probe_names)
+        sites = self._monitor_sites()
+        self._topics = TopicSet(self, self._items(sites), int(self._p('qos_depth')))
+        each = self._topics.each
+        self._pressure = each(BY_NAME['segments/{name}/pressure'])
+        self._flow = each(BY_NAME['segments/{name}/flow'])
+        self._wss = each(BY_NAME['segments/{name}/wall_shear_stress'])
+        self._hoop_stress = each(BY_NAME['segments/{name}/hoop_stress'])
+        self._probe_out = each(BY_NAME['probes/{name}/pressure'])
+        self._profiles = each(BY_NAME['probes/{name}/velocity_profile'])
+        self._block_p = each(BY_NAME['blocks/{name}/pressure'])
+        self._block_v = each(BY_NAME['blocks/{name}/volume'])
+        self._vitals = VitalsTopics(self._case, self._topics)
+        self._monitor_topics = None if sites is None else MonitorTopics(self._topics, sites)
+        self._sim_clock = self._topics.get(CLOCK)
 
-    def _monitor_publishers(self, depth: int) -> Optional[MonitorTopics]:
-        """ECG, arterial line and PPG topics, where the case has a radial probe and outlet."""
+    def _items(self, sites: Optional[tuple[str, str]]) -> Items:
+        """What the rows of the topic table are made for, in this node."""
+        circuit = getattr(self.sim, 'circuit', None)
+        blocks = list(self.sim.block_probe_names) if circuit is not None else []
+        on = {True: [''], False: []}
+        return {'segment': list(self.sim.segment_names),
+                'axisymmetric_segment': self._axi_vessels,
+                'wall_stress_segment': list(self.sim.segment_names) if self._hoop else [],
+                'probe': self._probes,
+                'axisymmetric_probe': [n for n in self._probes
+                                       if self._probe_vessel[n] in self._axi_vessels],
+                'pulse_wave_velocity': on[bool(pwv_pair(self._case))],
+                'heart': on[self._case.circulation is not None],
+                'block': blocks, 'chamber': [n for n in blocks if n in circuit.chambers],
+                'monitor': on[sites is not None], 'simulated_clock': on[not self.realtime]}
+
+    def _monitor_sites(self) -> Optional[tuple[str, str]]:
+        """ECG, arterial line and PPG sites, where the case has a radial probe and outlet."""
         if not self._p('bedside_monitor'):
             return None
         try:
-            sites = finger_sites(self.sim)
+            return finger_sites(self.sim)
         except (ValueError, AttributeError) as exc:
             self.get_logger().info(f'no bedside monitor topics: {exc}')
             return None
-        return MonitorTopics(self, sites, depth)
-
-    def _block_publishers(self) -> None:
-        """Publishers of a heart's blocks: pressure of every probed block, chamber volumes.
-
-        Topics ``blocks/<name>/pressure`` and, for a chamber, ``blocks/<name>/volume``.
-        """
-        circuit = getattr(self.sim, 'circuit', None)
-        names = self.sim.block_probe_names if circuit is not None else ()
-        sensor = self._qos['sensor']
-        self._block_pubs: dict[str, tuple] = {}
-        for name in names:
-            base = f'blocks/{topic_token(name)}'
-            volume = (self.create_publisher(Float64, f'{base}/volume', sensor), f'{base}/volume'
-                      ) if name in circuit.chambers else None
-            self._block_pubs[name] = (self.create_publisher(
-                FluidPressure, f'{base}/pressure', sensor), f'{base}/pressure', volume)
-
-    def _axi_publishers(self) -> None:
-        """Wall shear stress of axisymmetric segments, velocity profiles at their probes."""
-        sensor = self._qos['sensor']
-        self._wss_pubs = {}
-        for name in self._axi_vessels:
-            topic = f'segments/{topic_token(name)}/wall_shear_stress'
-            self._wss_pubs[name] = (self.create_publisher(Float64MultiArray, topic, sensor), topic)
-        self._profile_pubs = {}
-        for name in self._probe_pubs:
-            vessel = self._probe_vessel[name]
-            if vessel in self._axi_vessels:
-                topic = f'probes/{topic_token(name)}/velocity_profile'
-                self._profile_pubs[name] = (
-                    self.create_publisher(Float64MultiArray, topic, sensor), topic, vessel)
 
     def _open_log(self) -> None:
         path = self._p('mcap_path')
@@ -317,29 +291,7 @@ class HemoNode(Node):
         self._log_file = McapLogger(path, chunk_interval_s=self._p('mcap_chunk_interval_s'),
                                     max_duration_s=self._p('mcap_max_duration_s'),
                                     max_size_bytes=round(self._p('mcap_max_size_mb') * 1e6))
-        sensor, rel = qos.qos_yaml(self._qos['sensor']), qos.qos_yaml(self._qos['reliable'])
-        for _, ptopic, _, ftopic in self._seg_topics.values():
-            self._log_file.add_channel(ptopic, _ARRAY, sensor)
-            self._log_file.add_channel(ftopic, _ARRAY, sensor)
-        for _, topic in self._probe_pubs.values():
-            self._log_file.add_channel(topic, _FLUID, sensor)
-        for _, topic, volume in self._block_pubs.values():
-            self._log_file.add_channel(topic, _FLUID, sensor)
-            if volume is not None:
-                self._log_file.add_channel(volume[1], _FLOAT, sensor)
-        for _, topic, *_ in (*self._wss_pubs.values(), *self._profile_pubs.values()):
-            self._log_file.add_channel(topic, _ARRAY, sensor)
-        self._vitals.add_channels(self._log_file)
-        if self._monitor_topics is not None:
-            self._monitor_topics.add_channels(self._log_file)
-        self._log_file.add_channel('network', 'std_msgs/msg/String',
-                                   qos.qos_yaml(self._qos['latched']))
-        self._log_file.add_channel('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', rel)
-        self._log_file.add_channel('inlet/waveform', _ARRAY, rel)
-        self._log_file.add_channel('inlet/flow', 'std_msgs/msg/Float64', rel)
-        self._log_file.add_channel('scenario/action', 'std_msgs/msg/String', rel)
-        if self._clock_pub is not None:
-            self._log_file.add_channel('/clock', 'rosgraph_msgs/msg/Clock', rel)
+        self._topics.register(log=self._log_file)
 
     def _open_foxglove(self) -> None:
         """The Foxglove WebSocket server of parameter ``foxglove_port`` (0: none)."""
@@ -347,10 +299,8 @@ class HemoNode(Node):
             from hemo_ros.ros.foxglove_bridge import FoxgloveBridge
             self._foxglove = FoxgloveBridge(int(self._p('foxglove_port')),
                                             str(self._p('foxglove_host')),
-                                            latched=(self._network_pub.topic_name,))
-            for pub in self.publishers:     # every topic advertised from the start
-                if pub.topic_name not in ('/rosout', '/parameter_events'):
-                    self._foxglove.add_channel(pub.topic_name, messages_type(pub.msg_type()))
+                                            latched=(self._topics.get(NETWORK).topic,))
+            self._topics.register(bridge=self._foxglove)   # every topic advertised from the start
 
     def _network_description(self) -> dict:
         desc = dict(self.sim.topology())
@@ -358,28 +308,19 @@ class HemoNode(Node):
             'case': str(self.case_path), 'dt': self.sim.dt, 'realtime': self.realtime,
             'publish_rate_hz': self.publish_rate, 'segment_rate_hz': self.segment_rate,
             'array_layout': "Float64MultiArray, one dim 'node', values ordered as 'z'",
-            'topics': {
-                'segments': {name: {'pressure': t[1], 'flow': t[3]}
-                             for name, t in self._seg_topics.items()},
-                'probes': {name: t[1] for name, t in self._probe_pubs.items()},
-                'blocks': {name: {'pressure': t[1], **({'volume': t[2][1]} if t[2] else {})}
-                           for name, t in self._block_pubs.items()},
-                'inputs': {'waveform': 'inlet/waveform', 'flow': 'inlet/flow',
-                           'scenario_action': 'scenario/action'},
-                'vitals': self._vitals.description()}})
+            'topics': self._topics.description()})
+        topics = desc['topics']
+        for group in ('segments', 'probes', 'blocks', 'inputs', 'vitals'):
+            topics.setdefault(group, {})
+        topics['vitals'].setdefault('probes', {})
+        topics['vitals'].update(self._vitals.description())
         if self._monitor_topics is not None:
-            desc['topics']['monitor'] = self._monitor_topics.description()
-        for name, (_, topic) in self._wss_pubs.items():
-            desc['topics']['segments'][name]['wall_shear_stress'] = topic
-        for name, (_, topic) in self._hoop_pubs.items():
-            desc['topics']['segments'][name]['hoop_stress'] = topic
-        if self._hoop_pubs:
+            topics['monitor'].update(self._monitor_topics.description())
+        if self._hoop_stress:
             desc['hoop_stress_layout'] = (
                 "Float64MultiArray, one dim 'node', circumferential wall stress [Pa] at "
                 "mid-wall (innermost layer of a layered wall), at the segment's 'z'")
-        if self._wss_pubs:
-            desc['topics']['velocity_profiles'] = {
-                name: t[1] for name, t in self._profile_pubs.items()}
+        if self._wss:
             desc['wall_shear_stress_layout'] = (
                 "Float64MultiArray, one dim 'node', values [Pa] at the segment's 'z', "
                 'tau_w = -mu du/dr at r = R (positive for forward flow)')
@@ -390,93 +331,74 @@ class HemoNode(Node):
 
     def _publish_network(self) -> None:
         msg = String(data=json.dumps(self._network_description()))
-        self._send(self._network_pub, 'network', msg, self._stamp_ns(self.sim.t))
+        self._sink.send(self._topics.get(NETWORK), msg, self._stamp_ns(self.sim.t))
 
     def _make_subscriptions(self) -> None:
-        rel = self._qos['reliable']
-        self.create_subscription(Float64MultiArray, 'inlet/waveform', self._on_waveform, rel,
+        rel = self._topics.profiles[WAVEFORM.qos]
+        self.create_subscription(Float64MultiArray, WAVEFORM.name, self._on_waveform, rel,
                                  raw=True)
-        self.create_subscription(Float64, 'inlet/flow', self._on_flow, rel, raw=True)
+        self.create_subscription(Float64, FLOW.name, self._on_flow, rel, raw=True)
 
     # ---- publishing (solver thread) ---------------------------------------------------
     def _stamp_ns(self, t: float) -> int:
         return self._epoch_ns + round(t * 1e9 / (self._p('rate_factor') if self.realtime else 1))
 
-    def _send(self, pub: Any, topic: str, msg: Any, t_ns: int,
-              type_name: Optional[str] = None) -> None:
-        """Serialise once; publish, log and forward to Foxglove the same bytes (low rate)."""
-        data = serialize_message(msg)
-        pub.publish(data)
-        type_name = type_name or messages_type(msg)
-        if self._log_file is not None:
-            self._log_file.write(topic, type_name, data, t_ns)
-        if self._foxglove is not None:
-            self._to_foxglove(pub, type_name, data, t_ns)
-
-    def _to_foxglove(self, pub: Any, type_name: str, data: bytes, t_ns: int) -> None:
-        """Forward published bytes to the Foxglove server, under the resolved topic name."""
-        self._foxglove.log(pub.topic_name, type_name, data, t_ns)
-
     def _frame_messages(self) -> int:
         """Messages in a frame that carries the segment arrays."""
-        return (2 * len(self._seg_topics) + len(self._hoop_pubs) + len(self._wss_pubs)
-                + len(self._profile_pubs) + len(self._probe_pubs) + 1)
+        return (len(self._pressure) + len(self._flow) + len(self._hoop_stress) + len(self._wss)
+                + len(self._profiles) + len(self._probe_out) + 1)
 
-    def _publish_frame(self, frame: Frame) -> None:
-        """Queue a frame's messages with their CDR encoders (io.cdr); sent in the slack."""
-        t_ns, put = self._stamp_ns(frame.clock), self._outbox.put
-        if self._clock_pub is not None:
-            put(self._clock_pub, '/clock', cdr.clock(t_ns), t_ns, 'rosgraph_msgs/msg/Clock')
-        if self._frames % self._seg_every == 0:
-            for name, (ppub, ptopic, qpub, qtopic) in self._seg_topics.items():
-                p, q = frame.fields[name]
-                put(ppub, ptopic, partial(cdr.node_array, p), t_ns, _ARRAY)
-                put(qpub, qtopic, partial(cdr.node_array, q), t_ns, _ARRAY)
-            self._publish_axisymmetric(frame, t_ns)
-            for name, (pub, topic) in self._hoop_pubs.items():
-                put(pub, topic, partial(cdr.node_array, frame.hoop_stress[name]), t_ns, _ARRAY)
-        for name, (pub, topic) in self._probe_pubs.items():
-            put(pub, topic, partial(cdr.fluid_pressure, frame.probes[name][0], t_ns, name), t_ns,
-                _FLUID)
-        for name, (pub, topic, volume) in self._block_pubs.items():
+    def _queue_frame(self, frame: Frame) -> None:
+        """Encode a frame's messages lazily (io.cdr) into the sink; sent in the slack."""
+        t_ns, put = self._stamp_ns(frame.clock), self._sink.put
+        if self._sim_clock is not None:
+            put(self._sim_clock, cdr.clock(t_ns), t_ns)
+        if self._frames % self._seg_every == 0:     # the runner filled the fields
+            for name, (p, q) in frame.fields.items():
+                put(self._pressure[name], partial(cdr.node_array, p), t_ns)
+                put(self._flow[name], partial(cdr.node_array, q), t_ns)
+            self._queue_axisymmetric(frame, t_ns)
+            for name, channel in self._hoop_stress.items():
+                put(channel, partial(cdr.node_array, frame.hoop_stress[name]), t_ns)
+        for name, channel in self._probe_out.items():
+            put(channel, partial(cdr.fluid_pressure, frame.probes[name][0], t_ns, name), t_ns)
+        for name, channel in self._block_p.items():
             p, v = frame.blocks[name]
-            put(pub, topic, partial(cdr.fluid_pressure, p, t_ns, name), t_ns, _FLUID)
-            if volume is not None:
-                put(volume[0], volume[1], partial(cdr.float64, v), t_ns, _FLOAT)
+            put(channel, partial(cdr.fluid_pressure, p, t_ns, name), t_ns)
+            if name in self._block_v:
+                put(self._block_v[name], partial(cdr.float64, v), t_ns)
         offset = frame.clock - frame.t
-        self._vitals.publish(self._beats.pop(), self._send, self._stamp_ns, offset)
+        self._vitals.publish(frame.beats, self._sink, self._stamp_ns, offset)
         if self._monitor_topics is not None:
-            self._monitor_topics.publish(put, lambda t: self._stamp_ns(t + offset))
+            self._monitor_topics.publish(frame.bedside, self._sink,
+                                         lambda t: self._stamp_ns(t + offset))
         self._frames += 1
         if not self.realtime:          # no pacing, no slack: send now
-            self._outbox.flush()
+            self._sink.flush()
 
-    def _publish_axisymmetric(self, frame: Frame, t_ns: int) -> None:
+    def _queue_axisymmetric(self, frame: Frame, t_ns: int) -> None:
         """Wall shear stress and velocity profiles (at the segment-array rate)."""
-        for name, (pub, topic) in self._wss_pubs.items():
+        for name, channel in self._wss.items():
             wss = frame.axisymmetric[name]['wall_shear_stress']
-            self._outbox.put(pub, topic, partial(cdr.node_array, wss), t_ns, _ARRAY)
-        for name, (pub, topic, vessel) in self._profile_pubs.items():
-            r, u = frame.axisymmetric[vessel]['profiles'][name]
-            self._outbox.put(pub, topic, partial(cdr.profile_array, r, u), t_ns, _ARRAY)
+            self._sink.put(channel, partial(cdr.node_array, wss), t_ns)
+        for name, channel in self._profiles.items():
+            r, u = frame.axisymmetric[self._probe_vessel[name]]['profiles'][name]
+            self._sink.put(channel, partial(cdr.profile_array, r, u), t_ns)
 
     def _go_live(self, report: SettleReport) -> None:
         """Settled (settling thread): stamps from now, vitals from this beat, start pacing."""
-        from hemo_ros.solver.runner import Observers
         from hemo_ros.solver.vitals import BeatMonitor
         if self.realtime:
             self._epoch_ns = time.time_ns() - round(report.live_since_sim_time * 1e9
                                                     / self._p('rate_factor'))
         self._last_diag = (time.monotonic(), self.sim.t, 0.0)
         self._publish_network()                     # stamped at the first live sample
-        self._beats = BeatMonitor(self.sim, self._case)
         bedside = None
         if self._monitor_topics is not None:
-            bedside = BedsideMonitor(self.sim, self._monitor_topics.sites[0],
-                                     respiration_rate(self._scenario.player))
-            self._monitor_topics.monitor = bedside
-        self.runner.observer = Observers(self._beats, bedside)
-        self.runner.start()
+            rate = respiration_rate(self._scenario.player)
+            bedside = BedsideMonitor(self.sim, self._monitor_topics.sites[0], rate)
+            self._monitor_topics.respiration_rate = rate
+        self.runner.start(Monitors(BeatMonitor(self.sim, self._case), bedside))
 
     def _runner_log(self, level: str, text: str) -> None:
         # rclpy ties a call site to one severity and one throttle: one call per kind, so the
@@ -497,10 +419,9 @@ class HemoNode(Node):
         # at start when realtime), so a log shows at which simulated time each input arrived
         return self._stamp_ns(self.sim.t)
 
-    def _record_input(self, topic: str, type_name: str, data: bytes) -> None:
-        """Log an accepted input message (CDR bytes) at the current simulated time."""
-        if self._log_file is not None:
-            self._log_file.write(topic, type_name, data, self._input_time_ns())
+    def _record_input(self, topic: str, data: bytes) -> None:
+        """Log an accepted input message (CDR bytes) of ``topic`` (declared name)."""
+        self._sink.record(self._topics.get(BY_NAME[topic]), data, self._input_time_ns())
 
     def _reject(self, topic: str, reason: str) -> None:
         """Count a rejected input; warn at most every 2 s per (topic, kind of problem)."""
@@ -519,35 +440,32 @@ class HemoNode(Node):
 
     def _on_waveform(self, data: bytes) -> None:
         if not self._case.inlets:
-            self._reject('inlet/waveform', 'this case has a heart: it takes no inlet waveform '
+            self._reject(WAVEFORM.name, 'this case has a heart: it takes no inlet waveform '
                          '(act on it with scenario/action, e.g. {"contractility": 0.8})')
             return
         try:
             msg = deserialize_message(data, Float64MultiArray)
             t, q = messages.parse_waveform(msg, self._p('max_inlet_flow'))
         except ValueError as exc:
-            self._reject('inlet/waveform', str(exc))
+            self._reject(WAVEFORM.name, str(exc))
             return
         self.runner.submit_waveform(t, q)
-        if self._log_file is not None:
-            self._log_file.write('inlet/waveform', _ARRAY, data, self._input_time_ns())
-        self.get_logger().info(f'inlet/waveform accepted: {len(t)} samples, period '
+        self._record_input(WAVEFORM.name, data)
+        self.get_logger().info(f'{WAVEFORM.name} accepted: {len(t)} samples, period '
                                f'{t[-1]:.3f} s, adopted at the next beat')
 
     def _on_flow(self, data: bytes) -> None:
         if not self._case.inlets:
-            self._reject('inlet/flow', 'this case has a heart: it takes no inlet flow')
+            self._reject(FLOW.name, 'this case has a heart: it takes no inlet flow')
             return
         try:
             value = messages.check_flow_sample(deserialize_message(data, Float64).data,
                                                self._p('max_inlet_flow'))
         except ValueError as exc:
-            self._reject('inlet/flow', str(exc))
+            self._reject(FLOW.name, str(exc))
             return
         self.runner.submit_flow(value)
-        if self._log_file is not None:
-            self._log_file.write('inlet/flow', 'std_msgs/msg/Float64', data,
-                                 self._input_time_ns())
+        self._record_input(FLOW.name, data)
 
     def _on_set_parameters(self, params: list) -> SetParametersResult:
         """Refuse a set unless every value passes the table's check (and the solver's rule)."""
@@ -577,8 +495,8 @@ class HemoNode(Node):
             'newton_iterations_mean': st.newton_total / max(st.steps, 1),
             'compute_s_per_sim_s': (st.busy_s - busy0) / max(st.sim_time - sim0, 1e-12),
             'rejected_messages': sum(rejected.values()) + st.rejected_waveforms,
-            'rejected_inlet_waveform': rejected['inlet/waveform'] + st.rejected_waveforms,
-            'rejected_inlet_flow': rejected['inlet/flow'],
+            'rejected_inlet_waveform': rejected[WAVEFORM.name] + st.rejected_waveforms,
+            'rejected_inlet_flow': rejected[FLOW.name],
             'inlet_source': st.inlet_source, 'divergences': st.divergences,
             'last_divergence': st.last_divergence or 'none', 'beats': st.beats,
             'publish_rate_hz': self.publish_rate, 'segment_rate_hz': self.segment_rate,
@@ -624,8 +542,7 @@ class HemoNode(Node):
         t_ns = self._stamp_ns(values['sim_time']) if not self.realtime else time.time_ns()
         msg = messages.diagnostic_array(f'{self.get_fully_qualified_name()}: solver', level,
                                         text, values, t_ns)
-        self._send(self._diag_pub, '/diagnostics', msg, t_ns,
-                   'diagnostic_msgs/msg/DiagnosticArray')
+        self._sink.send(self._topics.get(DIAGNOSTICS), msg, t_ns)
         if self.failure:
             self._failure_reports += 1
 
@@ -647,12 +564,6 @@ class HemoNode(Node):
             else:  # after SIGINT/SIGTERM /rosout is gone; say it on stderr
                 print(f'[hemo_node] {text}', file=sys.stderr)
         super().destroy_node()
-
-
-def messages_type(msg: Any) -> str:
-    """``pkg/msg/Type`` of a message object."""
-    from hemo_ros.io.mcap_log import type_name_of
-    return type_name_of(msg)
 
 
 def main(args: Optional[list[str]] = None) -> int:

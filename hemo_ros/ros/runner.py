@@ -6,9 +6,13 @@ thread-safe methods; every ``publish_every`` steps it builds a :class:`Frame` an
 ``publish`` callback *from the solver thread*. Publishing there (rather than handing frames to
 an executor timer) keeps each published sample exactly on its simulated time, adds no copy or
 queue latency, and makes the cost of publishing visible in the step budget and the overrun
-count; with the GIL a second publishing thread would not run in parallel anyway. The node's
-callback only encodes and queues a frame: the messages are sent in the slack before the next
-deadlines (the ``idle`` callback), so a large frame does not make its step late.
+count; with the GIL a second publishing thread would not run in parallel anyway.
+
+The path is one way: the runner hands each frame, with the beats finished since the previous
+one (:class:`Monitors`), to ``publish`` (the node encodes it and queues the messages in its
+:class:`~hemo_ros.ros.sink.Sink`), and gives the slack before the next deadlines to the
+sink's ``send_until``, so a large frame does not make its step late. The runner never calls
+back into the node for anything else.
 
 Pacing (``realtime``): step k is due at ``anchor + k dt / rate_factor`` on ``time.monotonic``.
 Steps run back to back until the last one finished ``lead_s`` or more ahead of its deadline;
@@ -29,11 +33,41 @@ import math
 import os
 import threading
 import time
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Optional, Protocol
 
 import numpy as np
 
-IDLE_MARGIN_S = 1e-4    # slack kept back from the idle callback before a step's deadline [s]
+IDLE_MARGIN_S = 1e-4    # slack kept back from the sink before a step's deadline [s]
+
+
+class Slack(Protocol):
+    """What the runner hands its slack to (:class:`~hemo_ros.ros.sink.Sink`)."""
+
+    def send_until(self, deadline: float) -> int:
+        """Send queued messages until ``time.monotonic()`` reaches ``deadline``."""
+
+
+@dataclass(frozen=True)
+class Monitors:
+    """Step observers whose results ride on every frame (both optional).
+
+    Attributes
+    ----------
+    beats : BeatMonitor, optional
+        Its ``pop()`` (beats finished since the last frame) goes into :attr:`Frame.beats`.
+    bedside : BedsideMonitor, optional
+        Its ``pop()`` (samples and beats due) goes into :attr:`Frame.bedside`.
+
+    Each gets ``after_step()`` after every successful step and ``after_restore()`` after
+    every rewind, from the solver thread.
+    """
+
+    beats: Any = None
+    bedside: Any = None
+
+    def observers(self) -> list[Any]:
+        """The monitors that are set."""
+        return [m for m in (self.beats, self.bedside) if m is not None]
 
 
 @dataclass(frozen=True)
@@ -122,6 +156,8 @@ class Frame:
     # 0D blocks of a heart (Model.block_values): chamber -> (p [Pa], V [m^3]),
     # compartment -> (p [Pa], q [m^3/s])
     blocks: dict[str, tuple[float, float]] = field(default_factory=dict)
+    beats: list[Any] = field(default_factory=list)   # BeatVitals finished since the last frame
+    bedside: Any = None                               # MonitorChunk due since the last frame
 
 
 @dataclass
@@ -165,21 +201,15 @@ class SolverRunner:
         Logging hook ('info', 'warn', 'error'); throttling is the caller's job.
     divergence_error : type
         Exception class that signals a diverged step (``SolverDivergence``).
-    idle : callable(deadline: float), optional
-        When ``realtime``, called from the solver thread after a step that finished early,
-        with the ``time.monotonic`` deadline of the next step less ``IDLE_MARGIN_S``: work
-        that may use the slack (the node's :class:`~hemo_ros.ros.outbox.Outbox`). Its time
-        counts as busy.
-
-    ``observer`` (attribute, optional): ``observer.after_step()`` is called after every
-    successful step and ``observer.after_restore()`` after every rewind, from the solver
-    thread (a :class:`~hemo_ros.solver.vitals.BeatMonitor`).
+    sink : Slack, optional
+        When ``realtime``, its ``send_until`` gets the slack after a step that finished early,
+        up to the ``time.monotonic`` deadline of the next step less ``IDLE_MARGIN_S``; its
+        time counts as busy. At the end it gets ``send_until(inf)``: nothing stays queued.
     """
 
     def __init__(self, sim: Any, config: RunnerConfig, publish: Callable[[Frame], None],
                  log: Optional[Callable[[str, str], None]] = None,
-                 divergence_error: type = RuntimeError,
-                 idle: Optional[Callable[[float], Any]] = None) -> None:
+                 divergence_error: type = RuntimeError, sink: Optional[Slack] = None) -> None:
         if config.publish_every < 1 or config.fields_every < 1:
             raise ValueError('publish_every and fields_every must be >= 1')
         self.sim = sim
@@ -187,7 +217,7 @@ class SolverRunner:
         self._publish = publish
         self._log = log or (lambda level, text: None)
         self._divergence_error = divergence_error
-        self._idle = idle
+        self._sink = sink
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._commands: list[tuple[str, Any]] = []
@@ -211,7 +241,8 @@ class SolverRunner:
         self._beat_good: Any = None              # snapshot at a beat start on a good inlet
         self._rewound = 0.0                      # simulated time undone by rewinds [s]
         self._t0 = 0.0                           # model time at start() [s]
-        self.observer: Any = None
+        self._monitors = Monitors()
+        self._observers: list[Any] = []
         self.step_hooks: list[Callable[[], None]] = []   # called before every step (solver thread)
 
     # ---- commands, callable from any thread -------------------------------------------
@@ -248,8 +279,10 @@ class SolverRunner:
             return s
 
     # ---- thread control ---------------------------------------------------------------
-    def start(self) -> None:
-        """Start the solver thread."""
+    def start(self, monitors: Monitors = Monitors()) -> None:
+        """Start the solver thread; ``monitors`` follow every step from now on."""
+        self._monitors = monitors
+        self._observers = monitors.observers()
         self._beat_good = (self.sim.save_state(), self.sim.t, self._step)
         self._t0 = self._stats.sim_time = self.sim.t
         self._thread = threading.Thread(target=self._run, name='hemo_solver', daemon=True)
@@ -288,8 +321,8 @@ class SolverRunner:
         except Exception as exc:  # noqa: BLE001 - supervised: reported, the thread ends
             self._give_up(f'{type(exc).__name__}: {exc}')
         finally:
-            if self._idle is not None:
-                self._idle(math.inf)         # what is still queued goes out before the end
+            if self._sink is not None:
+                self._sink.send_until(math.inf)     # what is still queued goes out
             with self._lock:
                 self._stats.finished = True
 
@@ -361,10 +394,10 @@ class SolverRunner:
         self._log('error', f'solver thread stopped: {reason}')
 
     def _use_slack(self, deadline: float) -> None:
-        """Give the slack before ``deadline`` to the idle callback, then sleep until it."""
-        if self._idle is not None:
+        """Give the slack before ``deadline`` to the sink, then sleep until it."""
+        if self._sink is not None:
             t0 = time.monotonic()
-            self._idle(deadline - IDLE_MARGIN_S)
+            self._sink.send_until(deadline - IDLE_MARGIN_S)
             t1 = time.monotonic()
             with self._lock:
                 self._stats.busy_s += t1 - t0
@@ -378,8 +411,8 @@ class SolverRunner:
             self._recover(exc)
             return None
         self._step += 1
-        if self.observer is not None:
-            self.observer.after_step()
+        for observer in self._observers:
+            observer.after_step()
         if info.new_beat:
             self._on_new_beat()
         elif self._bridge is not None:
@@ -450,8 +483,8 @@ class SolverRunner:
             self._stats.extra['rewinds'] = self._stats.extra.get('rewinds', 0) + 1
 
     def _restored(self) -> None:
-        if self.observer is not None:
-            self.observer.after_restore()
+        for observer in self._observers:
+            observer.after_restore()
 
     def _revert_inlet(self) -> None:
         """Last good waveform (bridged through the override until the next beat), unit scales."""
@@ -484,7 +517,10 @@ class SolverRunner:
         frame = Frame(t=sim.t, step=self._step, fields=fields, probes=sim.probe_values(),
                       new_beat=new_beat, clock=sim.t + self._rewound, axisymmetric=axi,
                       hoop_stress=hoop,
-                      blocks=sim.block_values() if getattr(sim, 'circuit', None) else {})
+                      blocks=sim.block_values() if getattr(sim, 'circuit', None) else {},
+                      beats=[] if self._monitors.beats is None else self._monitors.beats.pop(),
+                      bedside=None if self._monitors.bedside is None
+                      else self._monitors.bedside.pop())
         self._good = (sim.save_state(), sim.t, self._step)
         self._good_stream = self._stream_value
         self._consecutive_div = 0      # a new good snapshot: divergences counted afresh

@@ -24,6 +24,7 @@ from std_msgs.msg import String
 from hemo_ros.ros import qos
 from hemo_ros.ros.parameters import declare
 from hemo_ros.ros.runner import SolverRunner
+from hemo_ros.ros.topics import ACTION
 from hemo_ros.solver.scenario import (
     MAX_ACTION_BYTES,
     Scenario,
@@ -33,7 +34,7 @@ from hemo_ros.solver.scenario import (
 )
 from hemo_ros.solver.scenario_player import ScenarioPlayer
 
-TOPIC = 'scenario/action'
+TOPIC = ACTION.name
 MAX_MESSAGE_BYTES = MAX_ACTION_BYTES + 64   # serialized: the string and its CDR header
 SUBSCRIPTION_DEPTH = 1000   # messages the middleware holds while the executor is busy
 MAX_PENDING = 256           # accepted actions not yet taken by the solver thread; more: dropped
@@ -55,7 +56,7 @@ class ScenarioTopics:
     """Declares ``scenario``, subscribes ``scenario/action`` and plays both on ``runner``."""
 
     def __init__(self, node: Any, runner: SolverRunner, depth: int = 10,
-                 record: Optional[Callable[[str, str, bytes], None]] = None) -> None:
+                 record: Optional[Callable[[str, bytes], None]] = None) -> None:
         value = declare(node, 'scenario')
         self.node, self.runner, self.model = node, runner, runner.sim
         scenario = (load_scenario(resolve_scenario(value), self.model.case) if value
@@ -66,7 +67,7 @@ class ScenarioTopics:
         self._lock = threading.Lock()
         self.accepted = self.rejected = self.failed = self.dropped = 0
         self._pending = 0
-        self._record = record or (lambda topic, type_name, data: None)
+        self._record = record or (lambda topic, data: None)
         node.create_subscription(String, TOPIC, self._on_action,
                                  qos.reliable_qos(max(depth, SUBSCRIPTION_DEPTH)), raw=True)
         if value:
@@ -126,7 +127,7 @@ class ScenarioTopics:
                 throttle_duration_sec=1.0)
             return
         self.runner.submit_call(lambda: self._push(action))
-        self._record(TOPIC, 'std_msgs/msg/String', data)
+        self._record(TOPIC, data)
         self.node.get_logger().info(f'scenario: {TOPIC} accepted: {describe(action)}',
                                     throttle_duration_sec=1.0)
 

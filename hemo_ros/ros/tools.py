@@ -27,6 +27,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 import yaml
 
+from hemo_ros.io.export import same_topic
 from hemo_ros.io.mcap_log import message_class, split_type_name
 from hemo_ros.io.mcap_recover import read_mcap
 from hemo_ros.ros.qos import profile_from_yaml
@@ -232,7 +233,8 @@ def echo_file(argv: Sequence[str]) -> int:
     parser = argparse.ArgumentParser(prog='hemo-echo', description='Print messages of an MCAP.')
     parser.add_argument('file')
     parser.add_argument('--topic', action='append', default=None,
-                        help='print only this topic (repeatable)')
+                        help='print only this topic (repeatable; a relative name matches it '
+                             'in any namespace)')
     parser.add_argument('-n', type=int, default=0, help='stop after N messages (0: all)')
     args = parser.parse_args(list(argv))
     from rclpy.serialization import deserialize_message
@@ -242,7 +244,8 @@ def echo_file(argv: Sequence[str]) -> int:
     for m in found.messages:
         ch = found.channels.get(m.channel_id)
         schema = found.schemas.get(ch.schema_id) if ch else None
-        if schema is None or (args.topic and ch.topic not in args.topic):
+        if schema is None or (args.topic and not any(same_topic(ch.topic, t)
+                                                     for t in args.topic)):
             continue
         msg = deserialize_message(m.data, message_class(schema.name))
         print(f'# {ch.topic} at {m.log_time * 1e-9:.9f} s')
@@ -344,7 +347,8 @@ def _replay(argv: list[str]) -> tuple[Node, int]:
         parser.error('--rate must be > 0')
     channels, msgs = read_ros2_log(args.file)
     if args.topics is not None:
-        channels = {c: v for c, v in channels.items() if v[0] in args.topics}
+        channels = {c: v for c, v in channels.items()
+                    if any(same_topic(v[0], t) for t in args.topics)}
         msgs = [m for m in msgs if m[1] in channels]
     node = rclpy.create_node('hemo_replay')
     pubs = {}
