@@ -69,18 +69,19 @@ _SEG, _PER_BEAT = 'segment_rate_hz', 'once per beat'
 _HEART_UNITS = {'ejection_fraction': '-', 'end_diastolic_volume': 'm^3',
                 'end_systolic_volume': 'm^3', 'central_venous_pressure': 'Pa',
                 'mean_pulmonary_artery_pressure': 'Pa', 'blood_volume': 'm^3'}
-_VITALS = (('heart_rate', 'Hz', '1 / beat length', 'vitals'),
-           ('stroke_volume', 'm^3', 'inflow integrated over the beat', 'vitals'),
-           ('cardiac_output', 'm^3/s', 'stroke volume / beat length', 'vitals'),
+_VITALS = (('heart_rate', 'Hz', '1 / beat length', ''),
+           ('stroke_volume', 'm^3', 'inflow integrated over the beat', ''),
+           ('cardiac_output', 'm^3/s', 'stroke volume / beat length', ''),
            ('pulse_wave_velocity', 'm/s', "foot to foot between the case's pwv_probes",
             'pulse_wave_velocity'))
 
 #: Every topic of hemo_node, in the order the publishers are created.
 ROWS: tuple[Row, ...] = (
     Row('segments/{name}/pressure', ARRAY, 'sensor', _SEG, 'Pa',
-        "nodal pressure, dim 'node'", 'segment', ('segments', '{name}', 'pressure')),
+        "pressure at every node, one dim 'node', values ordered by the segment's 'z'",
+        'segment', ('segments', '{name}', 'pressure')),
     Row('segments/{name}/flow', ARRAY, 'sensor', _SEG, 'm^3/s',
-        "nodal flow, dim 'node'", 'segment', ('segments', '{name}', 'flow')),
+        "flow at every node, laid out as the pressure", 'segment', ('segments', '{name}', 'flow')),
     Row('segments/{name}/wall_shear_stress', ARRAY, 'sensor', _SEG, 'Pa',
         "wall shear stress, dim 'node' (axisymmetric segments)", 'axisymmetric_segment',
         ('segments', '{name}', 'wall_shear_stress')),
@@ -88,32 +89,37 @@ ROWS: tuple[Row, ...] = (
         "circumferential wall stress, dim 'node' (publish_wall_stress, 1D segments)",
         'wall_stress_segment', ('segments', '{name}', 'hoop_stress')),
     Row('probes/{name}/pressure', FLUID, 'sensor', 'publish_rate_hz', 'Pa',
-        'pressure at the probe, stamped', 'probe', ('probes', '{name}')),
+        'pressure at the probe, stamped, frame_id = the probe', 'probe', ('probes', '{name}')),
     Row('probes/{name}/velocity_profile', ARRAY, 'sensor', _SEG, 'm, m/s',
         "2 x N, dims 'channel' = [r, u] and 'sample' (probes on axisymmetric segments)",
         'axisymmetric_probe', ('velocity_profiles', '{name}')),
     *(Row(f'probes/{{name}}/{kind}', FLUID, 'reliable', _PER_BEAT, 'Pa',
-          f'{kind} pressure of the beat ({label} of the probe pressure)', 'probe',
+          f'{label} of the probe pressure over the beat, stamped at its end ([vitals]'
+          '(#per-beat-vitals))', 'probe',
           ('vitals', 'probes', '{name}', kind))
       for kind, label in zip(PRESSURE_KINDS, ('max', 'min', 'time average'))),
     *(Row(f'vitals/{key}', FLOAT, 'reliable', _PER_BEAT, units, text, each,
           ('vitals', key)) for key, units, text, each in _VITALS),
     *(Row(f'vitals/{key}', FLOAT, 'reliable', _PER_BEAT, _HEART_UNITS[key],
-          f"{key.replace('_', ' ')} (a case with a heart)", 'heart', ('vitals', key))
+          key.replace('_', ' '), 'heart', ('vitals', key))
       for key in HEART_COLUMNS),
     Row('blocks/{name}/pressure', FLUID, 'sensor', 'publish_rate_hz', 'Pa',
-        'pressure of a probed chamber or compartment of the heart', 'block',
+        'pressure of a probed chamber or compartment (circulation.probes; RA: the central '
+        'venous pressure)', 'block',
         ('blocks', '{name}', 'pressure')),
     Row('blocks/{name}/volume', FLOAT, 'sensor', 'publish_rate_hz', 'm^3',
         'volume of a probed chamber', 'chamber', ('blocks', '{name}', 'volume')),
-    Row('monitor/ecg', JOINT, 'sensor', '500 Hz', 'V', "ECG lead II, name ['II']",
-        'monitor', ('monitor', 'II')),
-    Row('monitor/abp', FLUID, 'sensor', '125 Hz', 'Pa', 'radial arterial line', 'monitor',
+    Row('monitor/ecg', JOINT, 'sensor', '500 Hz', 'V',
+        "ECG lead II, name ['II'], one message per sample, header.stamp = its time "
+        '([bedside monitor](monitor.md))', 'monitor', ('monitor', 'II')),
+    Row('monitor/abp', FLUID, 'sensor', '125 Hz', 'Pa',
+        'radial arterial line, frame_id = the probe, one message per sample', 'monitor',
         ('monitor', 'ABP')),
-    Row('monitor/pleth', JOINT, 'sensor', '125 Hz', '1', "PPG, name ['PLETH']", 'monitor',
-        ('monitor', 'PLETH')),
+    Row('monitor/pleth', JOINT, 'sensor', '125 Hz', '1',
+        "PPG, name ['PLETH'], one message per sample", 'monitor', ('monitor', 'PLETH')),
     Row('monitor/r_peak', 'std_msgs/msg/Header', 'reliable', _PER_BEAT, 's',
-        "stamp = the R peak, frame_id 'N'", 'monitor', ('monitor', 'r_peak')),
+        "stamp = the R peak (the left ventricle's activation onset), frame_id 'N'", 'monitor',
+        ('monitor', 'r_peak')),
     Row('vitals/pulse_arrival_time', FLOAT, 'reliable', _PER_BEAT, 's',
         'R peak to PPG foot', 'monitor', ('monitor', 'pulse_arrival_time')),
     Row('vitals/pulse_transit_time', FLOAT, 'reliable', _PER_BEAT, 's',
@@ -122,9 +128,12 @@ ROWS: tuple[Row, ...] = (
         'breathing rate, where the scenario models respiration', 'monitor',
         ('monitor', 'respiratory_rate')),
     Row('network', STRING, 'latched', 'once, at going live', '-',
-        'JSON description of the network and of these topics'),
+        'JSON: segments with node positions z, topology, models, units and the names '
+        'of these topics; published when the patient goes live'),
     Row('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable', '1 Hz', '-',
-        'solver status and counters'),
+        'status <node namespace>/hemo_node: solver: real-time factor, overruns, Newton '
+        'iterations, rejected inputs, inlet source, divergences, settling ([divergence and '
+        'timing](#divergence-and-timing))'),
     Row('/clock', 'rosgraph_msgs/msg/Clock', 'reliable', 'publish_rate_hz', 's',
         'simulated time (realtime:=false only)', 'simulated_clock'),
     Row('inlet/waveform', ARRAY, 'reliable', 'input', 's, m^3/s',
@@ -238,7 +247,8 @@ def _message_class(type_name: str) -> type:
     return message_class(type_name)
 
 
-_GROUPS = {'': '', 'segment': 'each segment', 'axisymmetric_segment': 'each axisymmetric segment',
+_GROUPS = {'': '', 'segment': 'each segment',
+           'axisymmetric_segment': 'each axisymmetric segment',
            'wall_stress_segment': 'each segment', 'probe': 'each probe',
            'axisymmetric_probe': 'each probe on an axisymmetric segment',
            'pulse_wave_velocity': "cases with pwv_probes", 'heart': 'a case with a heart',
