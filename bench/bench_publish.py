@@ -26,9 +26,9 @@ import rclpy  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from hemo_ros.io import cdr, messages  # noqa: E402
+from hemo_ros.io import cdr  # noqa: E402
 from hemo_ros.io.mcap_log import McapLogger  # noqa: E402
-from hemo_ros.ros import qos  # noqa: E402
+from hemo_ros.ros import messages, qos  # noqa: E402
 
 
 def cpu_us(fn, repeats):

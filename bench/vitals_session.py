@@ -32,9 +32,8 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import FluidPressure  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 
-from hemo_ros.io import messages  # noqa: E402
 from hemo_ros.io.export import export_mcap  # noqa: E402
-from hemo_ros.ros import qos  # noqa: E402
+from hemo_ros.ros import messages, qos  # noqa: E402
 from hemo_ros.units import MMHG  # noqa: E402
 
 from ros_helpers import Listener, NodeProcess, diagnostics_values  # noqa: E402

@@ -5,6 +5,7 @@
 - the solver (hemo_ros.solver.*) imports nothing of ros/, io/, cli, studies/, importers/ or
   plotting, and never rclpy;
 - the case package (hemo_ros.case.*) imports nothing of the solver;
+- io (hemo_ros.io.*) imports no ROS package (rclpy, message packages, ament) and nothing of ros/;
 - no private (underscore) name is imported from another module;
 - the model names the case schema lists are the ones the solver implements;
 - starting ``hemo-sim`` or ``hemo_node`` imports no optional part (axisymmetric model, plots,
@@ -20,6 +21,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1] / 'hemo_ros'
 SOLVER_MAY_NOT_IMPORT = ('hemo_ros.ros', 'hemo_ros.io', 'hemo_ros.cli', 'hemo_ros.studies',
                          'hemo_ros.importers', 'hemo_ros.plotting', 'rclpy')
+ROS_PACKAGES = ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'sensor_msgs',
+                'diagnostic_msgs', 'rosgraph_msgs', 'ament_index_python', 'rosidl_runtime_py',
+                'rosbag2_py', 'hemo_ros.ros')
 
 
 def _module_name(path: Path) -> str:
@@ -158,6 +162,7 @@ def test_cycle_finder_finds_a_cycle():
     ('hemo_ros.solver', SOLVER_MAY_NOT_IMPORT),
     ('hemo_ros.case', ('hemo_ros.solver', 'hemo_ros.ros', 'hemo_ros.io', 'hemo_ros.cli',
                        'hemo_ros.studies', 'hemo_ros.importers')),
+    ('hemo_ros.io', ROS_PACKAGES),
 ])
 def test_forbidden_imports(package, forbidden):
     bad = [f'{name}:{line} imports {target}'

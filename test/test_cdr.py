@@ -6,7 +6,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure
 from std_msgs.msg import Float64MultiArray
 
-from hemo_ros.io import cdr, messages
+from hemo_ros.io import cdr
+from hemo_ros.ros import messages
 
 
 def assert_same_bytes(ours: bytes, theirs: bytes) -> None:

@@ -82,7 +82,7 @@ def test_colcon_build_installs_a_hemo_node_that_runs(ros_domain_id, tmp_path):
     assert 'case aortic_bifurcation.yaml' in text and '[ERROR]' not in text, text
     found = read_mcap(log)
     assert found.complete and len(found.messages) > 100
-    network = next(m for m in found.messages if found.channels[m.channel_id].topic == 'network')
+    network = next(m for m in found.messages if found.channels[m.channel_id].topic == '/network')
     from rclpy.serialization import deserialize_message
     from std_msgs.msg import String
     case = json.loads(deserialize_message(network.data, String).data)['case']

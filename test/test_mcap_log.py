@@ -9,9 +9,9 @@ from rclpy.serialization import deserialize_message, serialize_message  # noqa: 
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64, String  # noqa: E402
 
-from hemo_ros.io import messages  # noqa: E402
 import hemo_ros.io.mcap_log as mcap_log  # noqa: E402
 from hemo_ros.io.mcap_log import McapLogger, message_definition  # noqa: E402
+from hemo_ros.ros import messages  # noqa: E402
 
 
 def _sample_messages():
@@ -42,8 +42,8 @@ def read_decoded(path):
         return list(make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
 
 
-def _write(path, items):
-    with McapLogger(path) as log:
+def _write(path, items, definition=message_definition):
+    with McapLogger(path, serialize=serialize_message, definition=definition) as log:
         for topic, type_name, msg, t_ns in items:
             log.write(topic, type_name, msg, t_ns)
 
@@ -120,13 +120,16 @@ def test_rosbags_anyreader_decodes_identically(tmp_path):
 
 
 def test_introspection_fallback_definitions_decode(tmp_path, monkeypatch):
-    """Without shipped .msg files the definitions rebuilt from introspection still decode."""
+    """Without shipped .msg files io/ says which file is missing; the definitions the ROS side
+    rebuilds from introspection still decode."""
     monkeypatch.setattr(mcap_log, '_share_dirs', lambda pkg: [])
-    text = message_definition('diagnostic_msgs/msg/DiagnosticArray')
+    with pytest.raises(ValueError, match='no KeyValue.msg|no DiagnosticArray.msg'):
+        message_definition('diagnostic_msgs/msg/DiagnosticArray')
+    text = messages.message_definition('diagnostic_msgs/msg/DiagnosticArray')
     assert 'MSG: diagnostic_msgs/KeyValue' in text and 'byte level' in text
     path = tmp_path / 'fallback.mcap'
     items = _sample_messages()
-    _write(path, items)
+    _write(path, items, messages.message_definition)
     got = read_decoded(path)
     diag = [d for s, c, m, d in got if c.topic == '/diagnostics'][0]
     assert diag.status[0].values[1].value == '3'
@@ -144,8 +147,23 @@ def test_dict_messages_and_closed_logger(tmp_path):
     assert deserialize_message(m.data, Float64) == Float64(data=2.5e-4)
 
 
-def test_type_mismatch_and_bad_names(tmp_path):
+def test_dependencies_are_read_from_the_msg_text():
+    text = ('# a comment\nstd_msgs/Header header  # stamped\nint32 LIMIT=3\n'
+            'Point[<=4] points\ngeometry_msgs/msg/Vector3 v\nstring<=8[] names\n'
+            'float64[3] xyz\nHeader legacy\n')
+    assert mcap_log._dependencies('pkg', text) == ['std_msgs/Header', 'pkg/Point',
+                                                   'geometry_msgs/Vector3']
+
+
+def test_objects_need_a_serializer(tmp_path):
     with McapLogger(tmp_path / 'x.mcap') as log:
+        with pytest.raises(TypeError, match='serialize='):
+            log.write('a', 'std_msgs/msg/Float64', Float64(data=1.0), 1)
+        log.write('a', 'std_msgs/msg/Float64', serialize_message(Float64(data=1.0)), 1)
+
+
+def test_type_mismatch_and_bad_names(tmp_path):
+    with McapLogger(tmp_path / 'x.mcap', serialize=serialize_message) as log:
         log.write('a', 'std_msgs/msg/Float64', Float64(data=1.0), 1)
         with pytest.raises(ValueError, match='logged as'):
             log.write('a', 'std_msgs/msg/String', String(data='x'), 2)

@@ -18,10 +18,10 @@ from rclpy.serialization import deserialize_message  # noqa: E402
 from sensor_msgs.msg import FluidPressure  # noqa: E402
 
 from hemo_ros.cli import main as sim_main  # noqa: E402
-from hemo_ros.io import messages  # noqa: E402
+from hemo_ros.io import cdr  # noqa: E402
 from hemo_ros.io.mcap_log import McapLogger, split_path  # noqa: E402
 from hemo_ros.io.mcap_recover import read_mcap, write_indexed  # noqa: E402
-from hemo_ros.ros import qos  # noqa: E402
+from hemo_ros.ros import messages, qos  # noqa: E402
 
 from ros_helpers import REPO, Listener, NodeProcess, write_test_case  # noqa: E402
 
@@ -29,7 +29,7 @@ _FLUID = 'sensor_msgs/msg/FluidPressure'
 
 
 def _write(log, k):
-    log.write('probes/mid/pressure', _FLUID, messages.fluid_pressure(1e4 + k, k * 10**7, 'mid'),
+    log.write('probes/mid/pressure', _FLUID, cdr.fluid_pressure(1e4 + k, k * 10**7, 'mid'),
               k * 10**7)
 
 
@@ -138,7 +138,7 @@ def test_sigkill_of_a_logging_node_loses_at_most_the_last_second(ros_domain_id, 
     found = read_mcap(log)
     assert not found.complete and len(found.messages) > 100
     probe = [m for m in found.messages
-             if found.channels[m.channel_id].topic == 'probes/mid/pressure']
+             if found.channels[m.channel_id].topic == '/probes/mid/pressure']
     lost_s = (last_rx - probe[-1].log_time) * 1e-9
     assert lost_s < 1.5, f'{lost_s:.2f} s of the log lost at SIGKILL'
     # every project reader copes and says what it recovered
@@ -178,7 +178,7 @@ def test_node_splits_its_log_by_duration(ros_domain_id, tmp_path):
     found = [read_mcap(p) for p in parts]
     assert all(f.complete for f in found)
     for f in found[:-1]:
-        times = [m.log_time for m in f.messages if f.channels[m.channel_id].topic != 'network']
+        times = [m.log_time for m in f.messages if f.channels[m.channel_id].topic != '/network']
         assert (max(times) - min(times)) * 1e-9 < 1.0
     # every file opens on its own: it carries the schemas and channels it uses
     assert all(_standard_readers_count(p)[0] == len(f.messages) for p, f in zip(parts, found))

@@ -23,7 +23,7 @@ from sensor_msgs.msg import FluidPressure  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, String  # noqa: E402
 
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.io import messages  # noqa: E402
+from hemo_ros.ros import messages  # noqa: E402
 from hemo_ros.ros import qos  # noqa: E402
 from hemo_ros.solver.simulation import Simulation  # noqa: E402
 

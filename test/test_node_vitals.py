@@ -15,8 +15,10 @@ from sensor_msgs.msg import FluidPressure  # noqa: E402
 from std_msgs.msg import Float64, String  # noqa: E402
 
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.io import messages  # noqa: E402
-from hemo_ros.ros import qos  # noqa: E402
+from hemo_ros.ros import (
+    messages,  # noqa: E402
+    qos,  # noqa: E402
+)
 from hemo_ros.solver.model import build_model  # noqa: E402
 from hemo_ros.solver.runner import run_periodic  # noqa: E402
 from hemo_ros.solver.vitals import BeatMonitor  # noqa: E402

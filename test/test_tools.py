@@ -11,15 +11,18 @@ import numpy as np
 import pytest
 
 pytest.importorskip('rclpy')
+from rclpy.serialization import serialize_message  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import FluidPressure  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 import yaml  # noqa: E402
 
-from hemo_ros.io import messages  # noqa: E402
 from hemo_ros.io.export import export_mcap  # noqa: E402
 from hemo_ros.io.mcap_log import McapLogger  # noqa: E402
-from hemo_ros.ros import qos  # noqa: E402
+from hemo_ros.ros import (
+    messages,  # noqa: E402
+    qos,  # noqa: E402
+)
 
 from ros_helpers import REPO, Listener, NodeProcess  # noqa: E402
 
@@ -32,7 +35,7 @@ def _recording(path):
     rng = np.random.default_rng(7)
     arrays = [1.0e4 + 100 * rng.normal(size=9) for _ in range(N)]
     t0 = 5 * 10**9
-    with McapLogger(path) as log:
+    with McapLogger(path, serialize=serialize_message) as log:   # an old log: relative names
         log.add_channel('segments/a/pressure', 'std_msgs/msg/Float64MultiArray',
                         qos.qos_yaml(qos.sensor_qos()))
         log.add_channel('probes/m/pressure', 'sensor_msgs/msg/FluidPressure',

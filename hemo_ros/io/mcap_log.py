@@ -7,10 +7,13 @@ format of rosbag2's ``rosbag2_storage_mcap`` message-definition cache), and ``cd
 Files written here open in Foxglove, PlotJuggler, ``ros2 bag play``, ``mcap_ros2.reader`` and
 ``rosbags``.
 
-Messages are given either as CDR bytes (exactly what went on the wire), as a ROS message object
-(serialised with ``rclpy.serialization.serialize_message``, so the bytes equal what a publisher
-sends) or as a plain ``dict`` (encoded with ``mcap_ros2``'s CDR encoder, so a caller without
-rclpy, e.g. ``hemo-sim run``, can log too).
+Messages are given either as CDR bytes (exactly what went on the wire), as a plain ``dict``
+(encoded with ``mcap_ros2``'s CDR encoder) or, with a ``serialize`` function (the ROS side
+passes ``rclpy.serialization.serialize_message``), as a message object. Nothing here imports
+ROS: schemas come from the installed ``.msg`` files (``share/<pkg>/msg`` under
+``AMENT_PREFIX_PATH`` and the Python prefix); :mod:`hemo_ros.ros.messages` adds the fallback
+for types installed without them. Topics are stored as given: the node gives resolved names
+(``/bed7/probes/aorta_mid/pressure``), as rosbag2 records them.
 
 References
 ----------
@@ -19,23 +22,21 @@ https://mcap.dev/spec/registry (profile ``ros2``, schema encoding ``ros2msg``).
 """
 from __future__ import annotations
 
-import importlib
 import importlib.util
+import os
 from pathlib import Path
 import re
 import sys
 import threading
-from typing import Any, Optional, Union
+from typing import Any, Callable, Optional, Union
 
 from mcap.writer import CompressionType, Writer
 
 SEPARATOR = '=' * 80
-_PRIMITIVES = {
-    'boolean': 'bool', 'octet': 'byte', 'char': 'char', 'float': 'float32', 'double': 'float64',
-    'int8': 'int8', 'uint8': 'uint8', 'int16': 'int16', 'uint16': 'uint16', 'int32': 'int32',
-    'uint32': 'uint32', 'int64': 'int64', 'uint64': 'uint64', 'string': 'string',
-    'wstring': 'wstring',
-}
+#: Field types of ``.msg`` files that are no message of their own.
+PRIMITIVE_TYPES = frozenset((
+    'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16', 'int32',
+    'uint32', 'int64', 'uint64', 'string', 'wstring'))
 # Default QoS recorded as channel metadata, in rosbag2 Jazzy's YAML layout.
 _QOS_TEMPLATE = (
     '- history: keep_last\n  depth: {depth}\n  reliability: {reliability}\n'
@@ -63,83 +64,59 @@ def split_type_name(type_name: str) -> tuple[str, str]:
                      "e.g. 'std_msgs/msg/Float64'")
 
 
-def message_class(type_name: str) -> type:
-    """Import the Python class of a ROS 2 message, e.g. ``'std_msgs/msg/Float64'``."""
-    pkg, name = split_type_name(type_name)
-    try:
-        return getattr(importlib.import_module(f'{pkg}.msg'), name)
-    except (ImportError, AttributeError) as exc:
-        raise ValueError(f'message type {type_name!r} is not installed: {exc}') from None
-
-
-def type_name_of(msg: Any) -> str:
-    """``pkg/msg/Type`` of a ROS 2 message object."""
-    pkg = type(msg).__module__.split('.')[0]
-    return f'{pkg}/msg/{type(msg).__name__}'
-
-
 def _share_dirs(pkg: str) -> list[Path]:
-    """Candidate ``share/<pkg>`` directories: ament index, then the Python prefix."""
-    dirs = []
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        dirs.append(Path(get_package_share_directory(pkg)))
-    except Exception:  # noqa: BLE001 - no AMENT_PREFIX_PATH or package not indexed
-        pass
-    dirs.append(Path(sys.prefix) / 'share' / pkg)
-    try:
-        mod = importlib.import_module(pkg)
-        # <prefix>/lib/pythonX.Y/site-packages/<pkg>/__init__.py -> <prefix>/share/<pkg>
-        dirs.append(Path(mod.__file__).resolve().parents[4] / 'share' / pkg)
-    except (ImportError, TypeError, IndexError):
-        pass
-    return dirs
+    """Candidate ``share/<pkg>`` directories: ``AMENT_PREFIX_PATH`` entries, Python prefix."""
+    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    return [Path(p) / 'share' / pkg for p in (*prefixes, sys.prefix)]
 
 
-def _field_type_to_msg(ros_type: str) -> str:
-    """Convert an introspection type (``sequence<double>``, ``pkg/Type``) to ``.msg`` syntax."""
-    m = re.fullmatch(r'sequence<(.+?)(?:, (\d+))?>', ros_type)
-    if m:
-        inner = _field_type_to_msg(m.group(1))
-        return f'{inner}[<={m.group(2)}]' if m.group(2) else f'{inner}[]'
-    m = re.fullmatch(r'(.+)\[(\d+)\]', ros_type)
-    if m:
-        return f'{_field_type_to_msg(m.group(1))}[{m.group(2)}]'
-    m = re.fullmatch(r'(w?string)<(\d+)>', ros_type)
-    if m:
-        return f'{m.group(1)}<={m.group(2)}'
-    return _PRIMITIVES.get(ros_type, ros_type)
-
-
-def _dependencies(cls: type) -> list[str]:
-    """Direct ``pkg/Type`` dependencies of a message class, in field order."""
+def _dependencies(pkg: str, text: str) -> list[str]:
+    """``pkg/Type`` of the message fields of a ``.msg`` text, in field order (no constants)."""
     deps = []
-    for ros_type in cls.get_fields_and_field_types().values():
-        base = re.sub(r'^sequence<(.+?)(?:, \d+)?>$', r'\1', ros_type)
-        base = re.sub(r'\[\d+\]$', '', base)
-        if '/' in base and base not in deps:
-            deps.append(base)
+    for line in text.splitlines():
+        words = line.split('#', 1)[0].split()
+        if len(words) < 2:
+            continue
+        base = re.sub(r'(\[[^\]]*\]|<=\d+)+$', '', words[0])
+        if base in PRIMITIVE_TYPES or '=' in words[1]:
+            continue
+        dep = ('std_msgs/Header' if base == 'Header' else
+               '/'.join(base.split('/')[::2]) if base.count('/') == 2 else
+               base if '/' in base else f'{pkg}/{base}')
+        if dep not in deps:
+            deps.append(dep)
     return deps
 
 
-def _own_definition(pkg: str, name: str) -> str:
-    """The ``.msg`` text of one type: the shipped file, else rebuilt from introspection."""
-    for share in _share_dirs(pkg):
+def _own_definition(pkg: str, name: str,
+                    own: Optional[Callable[[str, str], str]] = None) -> str:
+    """The ``.msg`` text of one type: the installed file, else ``own(pkg, name)``.
+
+    Raises
+    ------
+    ValueError
+        If no file is installed and there is no ``own``.
+    """
+    dirs = _share_dirs(pkg)
+    for share in dirs:
         path = share / 'msg' / f'{name}.msg'
         if path.is_file():
             return path.read_text()
-    cls = message_class(f'{pkg}/msg/{name}')
-    return ''.join(f'{_field_type_to_msg(t)} {f}\n'
-                   for f, t in cls.get_fields_and_field_types().items())
+    if own is not None:
+        return own(pkg, name)
+    raise ValueError(f"no definition of message type '{pkg}/msg/{name}': no {name}.msg in "
+                     f'{[str(d / "msg") for d in dirs]}')
 
 
-def message_definition(type_name: str) -> str:
+def message_definition(type_name: str, own: Optional[Callable[[str, str], str]] = None) -> str:
     """Concatenated ``.msg`` definition of a type and all its dependencies (rosbag2 format).
 
     Parameters
     ----------
     type_name : str
         ``pkg/msg/Type``, e.g. ``'std_msgs/msg/Float64MultiArray'``.
+    own : callable(pkg, Type) -> str, optional
+        The ``.msg`` text of a type whose file is not installed (else ValueError).
 
     Returns
     -------
@@ -148,18 +125,20 @@ def message_definition(type_name: str) -> str:
         first use, by ``'=' * 80``, ``MSG: pkg/Type`` and that type's definition.
     """
     pkg, name = split_type_name(type_name)
+    texts = {f'{pkg}/{name}': _own_definition(pkg, name, own)}
     order: list[str] = []
-    stack = list(reversed(_dependencies(message_class(type_name))))
+    stack = list(reversed(_dependencies(pkg, texts[f'{pkg}/{name}'])))
     while stack:
         dep = stack.pop()
         if dep in order:
             continue
         order.append(dep)
-        stack.extend(reversed(_dependencies(message_class(dep))))
-    text = _own_definition(pkg, name).rstrip('\n') + '\n'
-    for dep in order:
         dpkg, dname = split_type_name(dep)
-        text += f'{SEPARATOR}\nMSG: {dep}\n' + _own_definition(dpkg, dname).rstrip('\n') + '\n'
+        texts[dep] = _own_definition(dpkg, dname, own)
+        stack.extend(reversed(_dependencies(dpkg, texts[dep])))
+    text = texts[f'{pkg}/{name}'].rstrip('\n') + '\n'
+    for dep in order:
+        text += f'{SEPARATOR}\nMSG: {dep}\n' + texts[dep].rstrip('\n') + '\n'
     return text
 
 
@@ -199,6 +178,11 @@ class McapLogger:
         Start a new file when the current one spans this much log time [s] (0 = never).
     max_size_bytes : int
         Start a new file when the current one reaches this size [B] (0 = never).
+    serialize : callable(message) -> bytes, optional
+        Encoder of message objects (``rclpy.serialization.serialize_message``); without it
+        :meth:`write` takes CDR bytes and dicts only.
+    definition : callable(type name) -> str
+        The schema text of a type (default :func:`message_definition`).
 
     Examples
     --------
@@ -208,8 +192,11 @@ class McapLogger:
 
     def __init__(self, path: Union[str, Path], chunk_size: int = 256 * 1024,
                  compression: Optional[str] = None, chunk_interval_s: float = 1.0,
-                 max_duration_s: float = 0.0, max_size_bytes: int = 0) -> None:
+                 max_duration_s: float = 0.0, max_size_bytes: int = 0,
+                 serialize: Optional[Callable[[Any], bytes]] = None,
+                 definition: Callable[[str], str] = message_definition) -> None:
         self.path = Path(path)
+        self._serialize, self._definition = serialize, definition
         if compression is None:
             compression = 'lz4' if importlib.util.find_spec('lz4') else 'none'
         kinds = {'lz4': CompressionType.LZ4, 'none': CompressionType.NONE}
@@ -294,7 +281,7 @@ class McapLogger:
 
     def _schema_id(self, type_name: str) -> int:
         if type_name not in self._schemas:
-            text = message_definition(type_name)
+            text = self._definition(type_name)
             self._schemas[type_name] = self._writer.register_schema(
                 name=type_name, encoding='ros2msg', data=text.encode())
         return self._schemas[type_name]
@@ -335,10 +322,12 @@ class McapLogger:
                 from mcap_ros2._dynamic import serialize_dynamic
                 pkg, name = split_type_name(type_name)
                 self._encoders[type_name] = serialize_dynamic(
-                    f'{pkg}/{name}', message_definition(type_name))[f'{pkg}/{name}']
+                    f'{pkg}/{name}', self._definition(type_name))[f'{pkg}/{name}']
             return self._encoders[type_name](message)
-        from rclpy.serialization import serialize_message
-        return serialize_message(message)
+        if self._serialize is None:
+            raise TypeError(f'{type(message).__name__} for {type_name}: give CDR bytes or a '
+                            'dict, or a McapLogger with serialize= (the ROS serialiser)')
+        return self._serialize(message)
 
     def write(self, topic: str, type_name: str, message: Any, log_time_ns: int,
               publish_time_ns: Optional[int] = None) -> None:
@@ -350,8 +339,8 @@ class McapLogger:
             Topic name as published (relative names are stored as given).
         type_name : str
             ``pkg/msg/Type``.
-        message : bytes, ROS message or dict
-            CDR bytes, a message object, or a dict of field values.
+        message : bytes, dict or ROS message
+            CDR bytes, a dict of field values, or a message object (with ``serialize``).
         log_time_ns : int
             Receive/log time [ns] (wall or simulated clock, as the caller decides).
         publish_time_ns : int, optional

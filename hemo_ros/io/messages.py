@@ -1,4 +1,7 @@
-"""Build and validate hemo_node's standard ROS 2 messages (no node, no rclpy context needed).
+"""Validate hemo_node's input messages (no ROS needed: any object with the message's fields).
+
+The messages themselves are built in :mod:`hemo_ros.ros.messages` and encoded in
+:mod:`hemo_ros.io.cdr`.
 
 Layouts
 -------
@@ -12,12 +15,9 @@ Layouts
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
-from sensor_msgs.msg import FluidPressure
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from hemo_ros.solver.simulation import MAX_INLET_FLOW
 
@@ -31,67 +31,7 @@ MAX_PERIOD = 3.0             # 20 beats/min [s]
 MAX_SAMPLES = 100_000
 
 
-def stamp(time_ns: int) -> Time:
-    """``builtin_interfaces/Time`` from integer nanoseconds."""
-    return Time(sec=int(time_ns // 1_000_000_000), nanosec=int(time_ns % 1_000_000_000))
-
-
-def stamp_ns(t: Time) -> int:
-    """Integer nanoseconds of a ``builtin_interfaces/Time``."""
-    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
-
-
-def node_array(values: np.ndarray) -> Float64MultiArray:
-    """Float64MultiArray of one value per mesh node, dim labelled ``node``.
-
-    Parameters
-    ----------
-    values : ndarray, shape (nnodes,)
-        Pressure [Pa] or flow [m^3/s] along a segment.
-    """
-    n = int(values.shape[0])
-    msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label='node', size=n, stride=n)]
-    msg.data = np.asarray(values, dtype=np.float64)
-    return msg
-
-
-def profile_array(r: np.ndarray, u: np.ndarray) -> Float64MultiArray:
-    """2 x N velocity-profile message (dims ``channel`` = [r, u], ``sample``).
-
-    Parameters
-    ----------
-    r : ndarray, shape (N,)
-        Radii from the axis to the wall [m].
-    u : ndarray, shape (N,)
-        Axial velocity at those radii [m/s].
-    """
-    return _two_rows(r, u)
-
-
-def waveform_message(t: np.ndarray, q: np.ndarray) -> Float64MultiArray:
-    """2 x N inlet-waveform message (dims ``channel`` = [t, q], ``sample``).
-
-    Parameters
-    ----------
-    t : ndarray, shape (N,)
-        Times within one cycle [s], from 0 to the period.
-    q : ndarray, shape (N,)
-        Inlet flow [m^3/s].
-    """
-    return _two_rows(t, q)
-
-
-def _two_rows(a: np.ndarray, b: np.ndarray) -> Float64MultiArray:
-    n = len(a)
-    msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label='channel', size=2, stride=2 * n),
-                      MultiArrayDimension(label='sample', size=n, stride=n)]
-    msg.data = np.concatenate([np.asarray(a, float), np.asarray(b, float)])
-    return msg
-
-
-def _check_layout(msg: Float64MultiArray) -> int:
+def _check_layout(msg: Any) -> int:
     dims = msg.layout.dim
     if len(dims) != 2:
         raise ValueError(f'inlet/waveform layout needs 2 dims (channel, sample), got {len(dims)}')
@@ -109,7 +49,7 @@ def _check_layout(msg: Float64MultiArray) -> int:
     return n
 
 
-def parse_waveform(msg: Float64MultiArray,
+def parse_waveform(msg: Any,
                    max_flow: float = MAX_INLET_FLOW) -> tuple[np.ndarray, np.ndarray]:
     """Validate an ``inlet/waveform`` message and return ``(t, q)``.
 
@@ -150,27 +90,3 @@ def check_flow_sample(value: float, max_flow: float = MAX_INLET_FLOW) -> float:
         raise ValueError(f'inlet/flow |q| = {abs(value):.3g} m^3/s exceeds the plausible '
                          f'maximum {max_flow:g} m^3/s')
     return float(value)
-
-
-def fluid_pressure(p: float, time_ns: int, frame_id: str) -> FluidPressure:
-    """Stamped probe pressure [Pa] (variance 0: simulated, noise free)."""
-    msg = FluidPressure(fluid_pressure=float(p), variance=0.0)
-    msg.header.stamp = stamp(time_ns)
-    msg.header.frame_id = frame_id
-    return msg
-
-
-def diagnostic_array(name: str, level: int, message: str, values: dict,
-                     time_ns: int) -> DiagnosticArray:
-    """One-status DiagnosticArray; ``values`` become KeyValue strings (floats as %.6g).
-
-    ``level`` is DiagnosticStatus.OK / WARN / ERROR.
-    """
-    def fmt(v):
-        return f'{v:.6g}' if isinstance(v, float) else str(v)
-    status = DiagnosticStatus(level=bytes([level]), name=name, message=message,
-                              hardware_id='hemo_ros',
-                              values=[KeyValue(key=k, value=fmt(v)) for k, v in values.items()])
-    msg = DiagnosticArray(status=[status])
-    msg.header.stamp = stamp(time_ns)
-    return msg

@@ -21,7 +21,8 @@ from typing import Any, Optional
 
 import foxglove
 
-from hemo_ros.io.mcap_log import message_definition, split_type_name
+from hemo_ros.io.mcap_log import split_type_name
+from hemo_ros.ros.messages import message_definition
 
 
 class _Listener(foxglove.ServerListener):

@@ -20,8 +20,8 @@ from pathlib import Path
 import sys
 from typing import Any, Optional, Sequence, Union
 
-from hemo_ros.io.mcap_log import message_class
 from hemo_ros.ros.foxglove_client import Received, collect
+from hemo_ros.ros.messages import message_class
 
 
 @dataclass

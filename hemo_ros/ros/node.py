@@ -66,10 +66,12 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64, Float64MultiArray, String
 
 from hemo_ros.bedside.monitor import BedsideMonitor, finger_sites
-from hemo_ros.io import cdr, messages
+from hemo_ros.io import cdr
 from hemo_ros.io.mcap_log import McapLogger
+from hemo_ros.io.messages import check_flow_sample, parse_waveform
 from hemo_ros.io.paths import output_problem
 from hemo_ros.io.state_cache import state_key
+from hemo_ros.ros.messages import diagnostic_array, message_definition
 from hemo_ros.ros.monitor_topics import MonitorTopics, respiration_rate
 from hemo_ros.ros.parameters import PARAMETERS, SCALES, check_value, declare
 from hemo_ros.ros.runner import Frame, Monitors, RunnerConfig, SolverRunner
@@ -290,7 +292,8 @@ class HemoNode(Node):
                              'a new or regular file in a writable folder')
         self._log_file = McapLogger(path, chunk_interval_s=self._p('mcap_chunk_interval_s'),
                                     max_duration_s=self._p('mcap_max_duration_s'),
-                                    max_size_bytes=round(self._p('mcap_max_size_mb') * 1e6))
+                                    max_size_bytes=round(self._p('mcap_max_size_mb') * 1e6),
+                                    definition=message_definition)
         self._topics.register(log=self._log_file)
 
     def _open_foxglove(self) -> None:
@@ -445,7 +448,7 @@ class HemoNode(Node):
             return
         try:
             msg = deserialize_message(data, Float64MultiArray)
-            t, q = messages.parse_waveform(msg, self._p('max_inlet_flow'))
+            t, q = parse_waveform(msg, self._p('max_inlet_flow'))
         except ValueError as exc:
             self._reject(WAVEFORM.name, str(exc))
             return
@@ -459,7 +462,7 @@ class HemoNode(Node):
             self._reject(FLOW.name, 'this case has a heart: it takes no inlet flow')
             return
         try:
-            value = messages.check_flow_sample(deserialize_message(data, Float64).data,
+            value = check_flow_sample(deserialize_message(data, Float64).data,
                                                self._p('max_inlet_flow'))
         except ValueError as exc:
             self._reject(FLOW.name, str(exc))
@@ -540,7 +543,7 @@ class HemoNode(Node):
     def _publish_diagnostics(self) -> None:
         level, text, values = self._diagnostic_values()
         t_ns = self._stamp_ns(values['sim_time']) if not self.realtime else time.time_ns()
-        msg = messages.diagnostic_array(f'{self.get_fully_qualified_name()}: solver', level,
+        msg = diagnostic_array(f'{self.get_fully_qualified_name()}: solver', level,
                                         text, values, t_ns)
         self._sink.send(self._topics.get(DIAGNOSTICS), msg, t_ns)
         if self.failure:

@@ -28,8 +28,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 import yaml
 
 from hemo_ros.io.export import same_topic
-from hemo_ros.io.mcap_log import message_class, split_type_name
+from hemo_ros.io.mcap_log import split_type_name
 from hemo_ros.io.mcap_recover import read_mcap
+from hemo_ros.ros.messages import message_class
 from hemo_ros.ros.qos import profile_from_yaml
 
 # Discovery is over once the graph has not changed for GRAPH_SETTLE_S [s] after something
@@ -381,7 +382,7 @@ def _replay(argv: list[str]) -> tuple[Node, int]:
 
 
 def _play_once(node: Node, msgs: list, pubs: dict, clock_pub: Any, rate: float) -> None:
-    from hemo_ros.io.messages import stamp
+    from hemo_ros.ros.messages import stamp
     t0_log, t0_wall = msgs[0][0], time.monotonic()
     for log_time, cid, data in msgs:
         due = t0_wall + (log_time - t0_log) * 1e-9 / rate

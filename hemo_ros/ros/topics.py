@@ -15,6 +15,7 @@ import re
 from typing import Any, Iterable, Optional
 
 from hemo_ros.ros import qos
+from hemo_ros.ros.messages import message_class
 from hemo_ros.ros.sink import Channel
 from hemo_ros.solver.vitals import HEART_COLUMNS, PRESSURE_KINDS
 
@@ -214,7 +215,7 @@ class TopicSet:
         self.channels: dict[tuple[str, str], Channel] = {}
         for t in self.topics:
             publisher = None if t.row.is_input else node.create_publisher(
-                _message_class(t.row.type_name), t.name, self.profiles[t.row.qos])
+                message_class(t.row.type_name), t.name, self.profiles[t.row.qos])
             resolved = (publisher.topic_name if publisher is not None
                         else node.resolve_topic_name(t.name))
             self.channels[t.row.name, t.item] = Channel(resolved, t.row.type_name, publisher)
@@ -240,11 +241,6 @@ class TopicSet:
     def description(self) -> dict[str, Any]:
         """Declared names of this node's topics, as listed in the ``network`` description."""
         return describe(self.topics)
-
-
-def _message_class(type_name: str) -> type:
-    from hemo_ros.io.mcap_log import message_class
-    return message_class(type_name)
 
 
 _GROUPS = {'': '', 'segment': 'each segment',
