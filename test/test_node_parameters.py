@@ -50,7 +50,10 @@ def test_descriptors_carry_description_range_and_read_only():
 
 
 def test_docs_table_lists_every_parameter_with_its_refusal_message():
-    table = (ROOT / 'docs' / 'node.md').read_text()
+    text = (ROOT / 'docs' / 'node.md').read_text()
+    table = text[text.index('## Parameters'):text.index('## Topics')]
+    rows = [line.split('`')[1] for line in table.splitlines() if line.startswith('| `')]
+    assert sorted(rows) == sorted(spec.name for spec in PARAMETERS)     # each once, no other
     for spec in PARAMETERS:
         assert f'| `{spec.name}` |' in table, spec.name
         if spec.reason:

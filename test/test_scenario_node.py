@@ -81,7 +81,7 @@ def test_two_beds_resistance_action_on_bed1_only(listener, tmp_path):
     assert codes == {'bed1': 0, 'bed2': 0}, {b: n.output() for b, n in beds.items()}
     assert 'scenario/action rejected (1 so far)' in beds['bed1'].output()
     assert 'scenario/action accepted' not in beds['bed2'].output()
-    logged = read_mcap(log)['/scenario/action']            # the accepted input only
+    logged = read_mcap(log)['/bed1/scenario/action']       # the accepted input only
     assert [json.loads(d.data) for _, _, d in logged] == [{'resistance': 2.0}]
     change = {}
     for b in BEDS:
@@ -133,7 +133,7 @@ def test_scenario_parameter_plays_like_the_offline_run(ros_domain_id, tmp_path):
     case = load_case(REPO / 'config' / 'cases' / 'default.yaml')
     run = run_scenario(build_model(case), load_scenario(scenario, case), t_end)
     k = run.probe_names.index('aorta_mid')
-    rec = read_mcap(log)['/probes/aorta_mid/pressure']
+    rec = read_mcap(log)['/bed1/probes/aorta_mid/pressure']
     assert len(rec) > 150
     for t_ns, _, msg in rec:
         i = round(t_ns * 1e-9 / 0.005)

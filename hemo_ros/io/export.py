@@ -33,6 +33,7 @@ from typing import Any, Iterable, Union
 import numpy as np
 
 from hemo_ros.io.mcap_recover import McapContents, decoded_messages, read_mcap
+from hemo_ros.io.messages import WAVEFORM_TOPIC
 from hemo_ros.units import MMHG
 
 
@@ -215,7 +216,7 @@ def export_mcap(path: Union[str, Path, McapContents], out_dir: Union[str, Path])
         if topic == 'network':
             written.append(out_dir / 'network.json')
             written[-1].write_text(json.dumps(json.loads(items[-1][1].data), indent=1))
-        elif topic == 'inlet/waveform':
+        elif topic == WAVEFORM_TOPIC:
             rows = []
             for ns, m in items:
                 d = np.asarray(m.data, dtype=float)[m.layout.data_offset:]

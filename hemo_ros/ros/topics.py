@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import re
 from typing import Any, Iterable, Optional
 
+from hemo_ros.io.messages import FLOW_TOPIC, WAVEFORM_TOPIC
 from hemo_ros.ros import qos
 from hemo_ros.ros.messages import message_class
 from hemo_ros.ros.sink import Channel
@@ -137,10 +138,10 @@ ROWS: tuple[Row, ...] = (
         'timing](#divergence-and-timing))'),
     Row('/clock', 'rosgraph_msgs/msg/Clock', 'reliable', 'publish_rate_hz', 's',
         'simulated time (realtime:=false only)', 'simulated_clock'),
-    Row('inlet/waveform', ARRAY, 'reliable', 'input', 's, m^3/s',
+    Row(WAVEFORM_TOPIC, ARRAY, 'reliable', 'input', 's, m^3/s',
         "2 x N inlet cycle, dims 'channel' = [t, q] and 'sample' (refused with a heart)",
         key=('inputs', 'waveform')),
-    Row('inlet/flow', FLOAT, 'reliable', 'input', 'm^3/s',
+    Row(FLOW_TOPIC, FLOAT, 'reliable', 'input', 'm^3/s',
         'streamed inlet flow sample (refused with a heart)', key=('inputs', 'flow')),
     Row('scenario/action', STRING, 'reliable', 'input', '-',
         'one scenario action, JSON or YAML', key=('inputs', 'scenario_action')),
@@ -148,8 +149,7 @@ ROWS: tuple[Row, ...] = (
 
 #: The rows by declared name.
 BY_NAME = {row.name: row for row in ROWS}
-WAVEFORM, FLOW, ACTION = (BY_NAME[n] for n in ('inlet/waveform', 'inlet/flow',
-                                               'scenario/action'))
+WAVEFORM, FLOW, ACTION = (BY_NAME[n] for n in (WAVEFORM_TOPIC, FLOW_TOPIC, 'scenario/action'))
 NETWORK, DIAGNOSTICS, CLOCK = (BY_NAME[n] for n in ('network', '/diagnostics', '/clock'))
 
 #: Items = {group: names}: the segments, probes, ... a node makes rows for; a group that is
