@@ -7,6 +7,8 @@ import time
 import pytest
 
 pytest.importorskip('rclpy')
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+
 from hemo_ros.io.export import (  # noqa: E402
     export_mcap,
     node_namespace,
@@ -14,6 +16,7 @@ from hemo_ros.io.export import (  # noqa: E402
     same_topic,
 )
 from hemo_ros.io.mcap_recover import read_mcap  # noqa: E402
+from hemo_ros.ros import qos  # noqa: E402
 from hemo_ros.ros.parameters import PARAMETERS  # noqa: E402
 
 from ros_helpers import Listener, NodeProcess, write_test_case  # noqa: E402
@@ -23,8 +26,9 @@ HIDDEN = {'/rosout', '/parameter_events'}
 
 
 def _graph_topics(listener: Listener, timeout: float = 30.0) -> set[str]:
-    """Names of the topics hemo_node in NS publishes or subscribes, as the graph shows them."""
-    node = listener.node
+    """Names of the topics hemo_node in NS publishes or subscribes, as the graph shows them
+    (once its network and scenario input are seen and the set holds for 0.5 s)."""
+    node, last = listener.node, None
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
@@ -33,9 +37,10 @@ def _graph_topics(listener: Listener, timeout: float = 30.0) -> set[str]:
         except Exception:  # noqa: BLE001 - node not discovered yet
             pubs = subs = []
         names = {n for n, _ in pubs + subs} - HIDDEN
-        if f'{NS}/network' in names and f'{NS}/scenario/action' in names:
+        if names == last and {f'{NS}/network', f'{NS}/scenario/action'} <= names:
             return names
-        time.sleep(0.1)
+        last = names
+        time.sleep(0.5)
     raise AssertionError(f'hemo_node not seen in {NS} after {timeout:g} s')
 
 
@@ -49,8 +54,10 @@ def namespaced_log(tmp_path_factory, ros_domain_id):
     node = NodeProcess({'case': str(write_test_case(tmp)), 'dt': 2e-3, 'realtime': False,
                         'max_sim_time': 0.3, 'mcap_path': str(log)}, tmp / 'node.log',
                        extra_args=['--ros-args', '-r', f'__ns:={NS}'])
+    listener.subscribe('/diagnostics', DiagnosticArray, qos.reliable_qos())
     try:
         live = _graph_topics(listener)
+        listener.wait_for(lambda: listener.messages('/diagnostics'), 30, '/diagnostics')
         names = [spec.name for spec in PARAMETERS]
         described = listener.describe_parameters(f'{NS[1:]}/hemo_node', names)
     finally:
