@@ -8,40 +8,19 @@ waveforms and streamed inlet flow, and logs everything it publishes or accepts t
 (crash-safe: chunks flushed every ``mcap_chunk_interval_s``). With ``foxglove_port`` it also
 serves every published topic, the same CDR bytes, to the Foxglove app over a WebSocket.
 
-Topics (the table of :mod:`hemo_ros.ros.topics`, which also writes the one in docs/node.md;
-relative names, so they can be remapped; SI units; logged under their resolved names)::
+Topics: the rows of the table in :mod:`hemo_ros.ros.topics` (name, type, QoS, rate, units),
+which also writes the table of docs/node.md. Per segment its nodal pressure and flow (and
+wall stress, wall shear stress where asked or axisymmetric), per probe its stamped pressure
+and per-beat systolic, diastolic and mean (velocity profiles on axisymmetric segments), the
+per-beat vitals, a heart's blocks, the bedside monitor's waveforms, the latched ``network``
+description, ``/diagnostics`` and ``/clock``; inputs ``inlet/waveform``, ``inlet/flow`` and
+``scenario/action``. Names are declared relative (remappable); the log and the Foxglove server
+carry the resolved names.
 
-    segments/<name>/pressure, segments/<name>/flow   std_msgs/Float64MultiArray, dim 'node'
-    probes/<name>/pressure                           sensor_msgs/FluidPressure
-    segments/<name>/wall_shear_stress                std_msgs/Float64MultiArray, dim 'node'
-                                                     [Pa] (axisymmetric segments only)
-    probes/<name>/velocity_profile                   std_msgs/Float64MultiArray 2 x N, dims
-                                                     'channel' = [r, u], 'sample' [m, m/s]
-                                                     (probes on axisymmetric segments)
-    probes/<name>/{systolic,diastolic,mean}          sensor_msgs/FluidPressure, once per beat
-    vitals/{heart_rate,stroke_volume,cardiac_output,pulse_wave_velocity}
-                                                     std_msgs/Float64, once per beat [SI]
-                                                     (hemo_ros/ros/vitals_topics.py)
-    blocks/<name>/pressure, blocks/<chamber>/volume  a case with a heart: sensor_msgs/
-                                                     FluidPressure [Pa] of its probed chambers
-                                                     and compartments, std_msgs/Float64 [m^3]
-                                                     chamber volumes; heart vitals on
-                                                     vitals/ejection_fraction, ... (once a beat)
-    monitor/ecg, monitor/abp, monitor/pleth          a case with a radial probe and outlet:
-                                                     ECG lead II 500 Hz (JointState [V]),
-                                                     arterial line 125 Hz (FluidPressure),
-                                                     PPG 125 Hz (JointState [1]), one sample
-                                                     per message; monitor/r_peak (Header),
-                                                     vitals/pulse_arrival_time and
-                                                     vitals/pulse_transit_time [s] per beat
-                                                     (hemo_ros/ros/monitor_topics.py)
-    network                                          std_msgs/String (JSON), transient local
-    /diagnostics                                     diagnostic_msgs/DiagnosticArray, 1 Hz
-    /clock                                           rosgraph_msgs/Clock (realtime:=false only)
-    inlet/waveform  (input)                          std_msgs/Float64MultiArray 2 x N
-    inlet/flow      (input)                          std_msgs/Float64 [m^3/s] (both refused,
-                                                     counted, with a heart: it sets the flow)
-    scenario/action (input)                          std_msgs/String, one action (JSON/YAML)
+The path out is one way: the solver thread (:class:`~hemo_ros.ros.runner.SolverRunner`) hands
+each frame, with the beats finished since the previous one, to :meth:`HemoNode._queue_frame`,
+which queues its encoded messages in the node's one :class:`~hemo_ros.ros.sink.Sink`; the
+runner gives the sink the slack between steps to publish, log and forward them.
 """
 from __future__ import annotations
 
