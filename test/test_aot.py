@@ -39,7 +39,7 @@ def _same_steps(case, steps: int = 60) -> None:
     states, used = [], []
     for compiled in (True, False):
         sim = Simulation(case)
-        newton = sim._stepper._newton_step
+        newton = sim.stepper._newton_step
         if not compiled:
             newton._aot = None
         for _ in range(steps):

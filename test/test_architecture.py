@@ -5,7 +5,11 @@
 - the solver (hemo_ros.solver.*) imports nothing of ros/, io/, cli, studies/, importers/ or
   plotting, and never rclpy;
 - the case package (hemo_ros.case.*) imports nothing of the solver;
-- no private (underscore) name is imported from another module;
+- no private (underscore) name is imported from another module, and no module reads another
+  object's private attribute (``obj._name`` where obj is not ``self``, ``cls`` or one of the
+  module's own classes and functions; the exemptions are listed in ``PRIVATE_READ_EXEMPT``);
+- the numpy assembly of the 1D system (``hemo_ros.solver.assembly``) is a test oracle: no
+  module of the package imports it;
 - the model names the case schema lists are the ones the solver implements;
 - starting ``hemo-sim`` or ``hemo_node`` imports no optional part (axisymmetric model, plots,
   cohorts, ...): those are imported inside the functions that need them.
@@ -174,6 +178,65 @@ def test_no_private_names_across_modules():
            and (imported.startswith('_') or target.rpartition('.')[2].startswith('_')
                 and not target.endswith('__init__'))]
     assert bad == []
+
+
+#: Private attributes of third-party code that have no public equivalent, per module.
+PRIVATE_READ_EXEMPT = {
+    # the subparsers action's type, for an annotation only (argparse exports no public name)
+    'hemo_ros.cli': {'argparse._SubParsersAction'},
+    # numba.pycc chooses ISA features by CPU name; the build swaps in the JIT's host-feature
+    # query so both compile the same instructions (numba has no option for it)
+    'hemo_ros.solver.aot': {'codegen.AOTCPUCodegen._customize_tm_features',
+                            'codegen.CPUCodegen._get_host_cpu_features'},
+}
+
+
+#: The public methods and attributes of named tuples (their underscore avoids field names).
+NAMEDTUPLE_API = {'_fields', '_field_defaults', '_replace', '_asdict', '_make'}
+
+
+def _own_names(tree: ast.Module) -> set[str]:
+    """Classes, functions and assigned names at the top level of a module, and self / cls."""
+    names = {'self', 'cls'}
+    for node in tree.body:
+        if isinstance(node, (ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            names.add(node.name)
+        elif isinstance(node, ast.Assign):
+            names |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+    return names
+
+
+def _private_reads(source: str, filename: str = '<source>') -> list[tuple[int, str]]:
+    """(line, expression) of every ``obj._name`` of ``source`` whose obj is not its own."""
+    tree = ast.parse(source, filename)
+    own = _own_names(tree)
+    return [(node.lineno, ast.unparse(node)) for node in ast.walk(tree)
+            if isinstance(node, ast.Attribute) and node.attr.startswith('_')
+            and not (node.attr.startswith('__') and node.attr.endswith('__'))
+            and node.attr not in NAMEDTUPLE_API
+            and not (isinstance(node.value, ast.Name) and node.value.id in own)]
+
+
+def test_private_read_finder():
+    source = ('class A:\n    def f(self, other):\n'
+              '        return self._a, A._b, other._c, self.x._d, other.__class__, '
+              'other._fields\n')
+    assert _private_reads(source) == [(3, 'other._c'), (3, 'self.x._d')]
+
+
+def test_no_private_attribute_reads_across_modules():
+    bad = [f'{name}:{line} reads {expr}' for name, path in MODULES.items()
+           for line, expr in _private_reads(path.read_text(), str(path))
+           if expr not in PRIVATE_READ_EXEMPT.get(name, ())]
+    assert bad == []
+
+
+def test_the_numpy_assembly_is_a_test_oracle_only():
+    """The compiled kernels are the production evaluation; ``assembly`` only tests import."""
+    oracle = 'hemo_ros.solver.assembly'
+    assert oracle in MODULES
+    assert [f'{name}:{line}' for name, edges in EDGES.items() if name != oracle
+            for target, _, line in edges if target == oracle] == []
 
 
 #: Parts a start of ``hemo-sim`` or ``hemo_node`` does not need; each is imported inside the

@@ -21,6 +21,7 @@ from hemo_ros.case import (
     without_source,
 )
 from hemo_ros.cohort.modifiers import diameter
+from hemo_ros.solver.assembly import SystemReference
 from hemo_ros.solver.network import A_, P_, Q_, NetworkMesh
 from hemo_ros.solver.profiles import profile_coefficients
 from hemo_ros.solver.simulation import Simulation
@@ -56,12 +57,13 @@ def _residual(alpha: float | None) -> tuple[Simulation, np.ndarray]:
     v = case.vessels[0]
     case = dataclasses.replace(case, vessels=(dataclasses.replace(v, radius_distal=2.4e-3),))
     sim = Simulation(case)
-    ctx = sim._context(sim.dt)
+    ref = SystemReference(sim)
+    ctx = ref.context(sim.dt)
     x = sim.x.copy()
     nn = sim.mesh.nnodes
     x[3 * np.arange(nn) + Q_] = 5e-6 * (1.0 + 0.5 * np.sin(np.arange(nn)))
     x[3 * np.arange(nn) + A_] *= 1.0 + 1e-2 * np.cos(np.arange(nn))
-    return sim, sim._residual(x, ctx)[0]
+    return sim, ref.residual(x, ctx)[0]
 
 
 def test_alpha_changes_the_momentum_rows_only_and_linearly():

@@ -3,6 +3,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
+from hemo_ros.solver.assembly import SystemReference
 from hemo_ros.solver.elements import ElementLineP2
 from hemo_ros.solver.quadrature import gauss_line
 from hemo_ros.solver.simulation import Simulation
@@ -34,5 +35,6 @@ def test_p2_partition_of_unity_and_interpolation():
 def test_mass_matrix_sums_to_vessel_length():
     sim = Simulation(tube(elements=7, length=0.2))
     ones = np.ones(sim.mesh.nnodes)
-    assert_allclose(sim.op.mass_times(ones).sum(), 0.2, rtol=1e-13)
-    assert_allclose(sim.op.lumped.sum(), 0.2, rtol=1e-13)
+    assert_allclose(SystemReference(sim).op.mass_times(ones).sum(), 0.2, rtol=1e-13)
+    assert_allclose(sim.lumped.sum(), 0.2, rtol=1e-13)
+    assert_allclose(sim.elements.mass_local.sum(), 0.2, rtol=1e-13)

@@ -1,4 +1,4 @@
-"""The compiled step (kernels.py) against the readable numpy reference (assembly, conditions).
+"""The compiled step (kernels.py) against the numpy oracle (assembly.SystemReference).
 
 Both evaluate the residual and the scaled tangent of the same step at the same trial state;
 they must agree to round-off on every shipped case and on every wall law, blood law, time
@@ -15,9 +15,10 @@ from wall_params import wall
 
 from hemo_ros.case import Outlet, Profile, Wall, load_case
 from hemo_ros.solver import kernels
+from hemo_ros.solver.assembly import SystemReference
 from hemo_ros.solver.models.blood import blood_from_case
 from hemo_ros.solver.simulation import Simulation
-from hemo_ros.solver.stepper import viscosity_table
+from hemo_ros.solver.stepper import PressureElimination, fixed_order_lu, viscosity_table
 
 from cases1d import bifurcation, tube
 
@@ -30,12 +31,14 @@ TOL = 1e-11
 def _compare(sim: Simulation, steps: int = 40) -> None:
     for _ in range(steps):
         sim.step()
-    ctx = sim._context(sim.t + sim.dt)
+    ref = SystemReference(sim)
+    ctx = ref.context(sim.t + sim.dt)
     x = sim.x * (1.0 + 1e-3 * np.sin(np.arange(sim.ndofs)))     # off the solution
-    r_ref, dpdA_ref = sim._residual(x, ctx)
-    J_ref = sim._matrix(x, dpdA_ref, ctx)
+    r_ref, dpdA_ref = ref.residual(x, ctx)
+    J_ref = ref.matrix(x, dpdA_ref, ctx)
     p0, k = sim.walls.step_terms(sim.dt)
-    r, dpdA, data = sim._stepper.evaluate(x, ctx['inflow'], ctx['scheme'], p0, k)
+    r, dpdA, data = sim.stepper.evaluate(x, sim.x, sim.x_prev, ctx['inflow'], ctx['scheme'],
+                                         p0, k)
     rs, rs_ref = r * sim.row_scale, r_ref * sim.row_scale
     np.testing.assert_allclose(rs, rs_ref, rtol=0, atol=TOL * np.abs(rs_ref).max() + 1e-300)
     np.testing.assert_allclose(dpdA, dpdA_ref, rtol=1e-13)
@@ -103,10 +106,10 @@ def test_compiled_lu_solves_like_superlu():
     sim = Simulation(load_case(CASES[0]))
     for _ in range(30):
         sim.step()
-    st = sim._stepper
-    lu, n = st.lu, st.reduce[0].size
-    A = csc_matrix((lu[13], st.reduce[1], st.reduce[2]), shape=(n, n))
-    assert kernels.lu_numeric(lu[13], lu)
+    st = sim.stepper
+    lu, n = st.lu, st.reduce.keep.size
+    A = csc_matrix((lu.data, st.reduce.indices, st.reduce.indptr), shape=(n, n))
+    assert kernels.lu_numeric(lu.data, lu)
     b = np.cos(np.arange(n))
     np.testing.assert_allclose(kernels.lu_solve(lu, b), spsolve(A, b), rtol=1e-9, atol=1e-12)
 
@@ -119,17 +122,17 @@ def test_newton_update_with_pressures_eliminated_solves_the_full_tangent(path):
     sim = Simulation(load_case(path))
     for _ in range(30):
         sim.step()
-    st = sim._stepper
-    assert kernels.lu_numeric(st.lu[13], st.lu)
-    J = csc_matrix((st.full, sim._indices, sim._indptr), shape=(sim.ndofs,) * 2)
+    st = sim.stepper
+    assert kernels.lu_numeric(st.lu.data, st.lu)
+    J = csc_matrix((st.full, sim.csc_indices, sim.csc_indptr), shape=(sim.ndofs,) * 2)
     rhs = np.cos(np.arange(sim.ndofs))
     rhs[2:3 * sim.mesh.nnodes:3] = 0.0                   # tube-law rows (p dofs)
     dx = np.empty(sim.ndofs)
-    norm = kernels.reduced_solve(st.lu, st.reduce, st.ws[6], rhs, dx)
+    norm = kernels.reduced_solve(st.lu, st.reduce, st.ws.ratio, rhs, dx)
     ref = spsolve(J, rhs)
     np.testing.assert_allclose(dx, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
     assert norm == np.abs(dx).max()
-    assert st.reduce[0].size == sim.ndofs - sim.mesh.nnodes     # one unknown per node fewer
+    assert st.reduce.keep.size == sim.ndofs - sim.mesh.nnodes   # one unknown per node fewer
 
 
 @pytest.mark.parametrize('scheme', ['theta', 'bdf2', 'galerkin'])
@@ -138,12 +141,13 @@ def test_old_terms_kept_from_the_last_residual_equal_fresh_ones(scheme):
     sim = Simulation(bifurcation(elements=3, time_scheme=scheme))
     for _ in range(30):
         sim.step()
-    st = sim._stepper
-    coef, taus, wts = st._scheme[1]
-    args = (sim.x, sim._x_prev, sim.dt, coef, st.fe, st.rho)
-    kept = kernels.old_terms(*args, st.spatial, st.nstate[4] != 0.0, *st.workspace()[:2])
+    st = sim.stepper
+    coef = st.scheme(sim.next_scheme()).coef
+    args = (sim.x, sim.x_prev, sim.dt, coef, st.model.fe, st.model.rho)
+    valid = st.nstate[kernels.SPATIAL_VALID] != 0.0
+    kept = kernels.old_terms(*args, st.spatial, valid, *st.workspace()[:2])
     fresh = kernels.old_terms(*args, np.zeros_like(st.spatial), False, *st.workspace()[:2])
-    assert (st.nstate[4] != 0.0) == (scheme != 'galerkin')   # galerkin: no tau = 1 point
+    assert valid == (scheme != 'galerkin')   # galerkin: no tau = 1 point
     np.testing.assert_allclose(kept, fresh, rtol=1e-13, atol=1e-13 * np.abs(fresh).max())
 
 
@@ -157,8 +161,27 @@ def test_stenosis_haemorrhage_and_stiffness_terms(scheme):
     iv.set_stenosis(Stenosis('d1', 0.4, 0.03, 0.8))
     iv.set_hemorrhage('parent', 5e-6)
     iv.set_stiffness(1.7, 'd2')
-    assert np.count_nonzero(sim.op.s_lin) >= 2 and np.count_nonzero(sim.mass_sink) == 3
+    assert np.count_nonzero(sim.elements.s_lin) >= 2 and np.count_nonzero(sim.mass_sink) == 3
     _compare(sim)
+
+
+@pytest.mark.parametrize('path', CASES, ids=[p.stem for p in CASES])
+def test_first_lu_order_from_the_compiled_tangent_is_the_oracles(path):
+    """The run orders its LU on the compiled tangent; the numpy one gives the same order."""
+    sim = Simulation(load_case(path))
+    st, ref = sim.stepper, SystemReference(sim)
+    ctx = ref.context(sim.t + sim.dt)
+    full = ref.matrix(sim.x, ref.residual(sim.x, ctx)[1], ctx).data
+    red = st.reduce
+    assert isinstance(red, PressureElimination)
+    data = np.empty(red.indices.size)
+    kernels.fold_pressure(full, red, data, np.empty(sim.mesh.nnodes))
+    oracle = fixed_order_lu(data, red.indices, red.indptr, red.keep.size)
+    p0, k = sim.walls.step_terms(sim.dt)
+    compiled = st._factor_order(st.evaluate(sim.x, sim.x, sim.x_prev, ctx['inflow'],
+                                            ctx['scheme'], p0, k))
+    for name in ('perm_r', 'perm_c', 'order', 'L_rows', 'U_rows'):
+        np.testing.assert_array_equal(getattr(compiled, name), getattr(oracle, name), name)
 
 
 @pytest.mark.parametrize('n', [0, 1, 5, 8, 5848])

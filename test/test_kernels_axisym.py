@@ -88,7 +88,7 @@ def test_viscosity_table_accuracy(name):
     v = developed(name, steps=0)
     tab, _ = blood_table(v)
     gd = np.concatenate([[0.0, 1e-12], np.geomspace(1e-9, 1e8, 3001)])
-    exact = v._viscosity(gd, derivative=False)[0]
+    exact = v.shear_viscosity(gd, derivative=False)[0]
     approx = np.array([kernels.viscosity_table(g, tab)[0] for g in gd])
     assert np.max(np.abs(approx - exact) / exact) < 1e-7
 

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from hemo_ros.case import Outlet, Profile, Wall
+from hemo_ros.solver.assembly import SystemReference
 from hemo_ros.solver.simulation import Simulation
 
 from cases1d import bifurcation, tube
@@ -18,17 +19,18 @@ def _developed(case, steps=150):
 
 
 def _check_tangent(sim):
-    ctx = sim._context(sim.t + sim.dt)
+    ref = SystemReference(sim)
+    ctx = ref.context(sim.t + sim.dt)
     x = sim.x * (1.0 + 1e-3 * np.sin(np.arange(sim.ndofs)))     # off the solution
-    r0, dpdA = sim._residual(x, ctx)
-    J = sim._matrix(x, dpdA, ctx).toarray()                      # scaled tangent
+    r0, dpdA = ref.residual(x, ctx)
+    J = ref.matrix(x, dpdA, ctx).toarray()                      # scaled tangent
     fd = np.empty_like(J)
     for k in range(sim.ndofs):
         h = 1e-6 * sim.col_scale[k]
         xp, xm = x.copy(), x.copy()
         xp[k] += h
         xm[k] -= h
-        fd[:, k] = ((sim._residual(xp, ctx)[0] - sim._residual(xm, ctx)[0]) / (2 * h)
+        fd[:, k] = ((ref.residual(xp, ctx)[0] - ref.residual(xm, ctx)[0]) / (2 * h)
                     * sim.row_scale * sim.col_scale[k])
     # central differences with h = 1e-6 of O(1) scaled variables: error ~ h^2 * |J''| plus
     # round-off ~ 1e-16 / h * |r|; 1e-6 of the largest entry bounds both comfortably.
@@ -79,6 +81,7 @@ def test_newtonian_model_gives_identical_friction_through_the_rheology_path():
     nu = 4e-3 / 1060.0
     f = shear_thinning_friction([Profile('polynomial', 9.0)], sim.mesh.element_vessel,
                                 NewtonianBlood(mu=4e-3, density=1060.0), nu, 1.1)
-    A, _, q, _, _ = sim.op._at_points(sim.x)
-    closed = np.broadcast_to(sim.op._newtonian_friction(q, A)[0], A.shape)
+    op = SystemReference(sim).op
+    A, _, q, _, _ = op._at_points(sim.x)
+    closed = np.broadcast_to(op._newtonian_friction(q, A)[0], A.shape)
     np.testing.assert_allclose(f(q, A)[0], closed, rtol=1e-12)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import importlib.machinery
 import importlib.util
+import inspect
 import json
 import os
 from pathlib import Path
@@ -30,13 +31,13 @@ import numpy as np
 MODULE = '_step_aot'
 HERE = Path(__file__).resolve().parent
 SOURCES = (HERE / 'kernels.py', HERE / 'circulation' / 'kernels.py')
-# entry point -> positions of the arguments that change from call to call (checked at every
-# call); the others are checked again only when a different object is passed
+# entry point -> names of the parameters that change from call to call (checked at every
+# call); the others (records built once) are checked again only when another object is passed
 ENTRY_POINTS = {
-    'newton_step': (0, 1, 2, 3, 4, 11, 12, 25, 26),
-    'probe_fields': (0,),
-    'lu_symbolic': (0, 1, 2, 3),
-    'fold_pressure': (0, 2, 3),
+    'newton_step': ('x_cur', 'x_prev', 'x_prev2', 'inflow', 'dt', 'p0', 'k', 'x_out', 'rs_out'),
+    'probe_fields': ('x',),
+    'lu_symbolic': ('B_indptr', 'B_rows', 'n', 'capacity'),
+    'fold_pressure': ('full', 'out', 'ratio'),
 }
 
 
@@ -61,10 +62,16 @@ def _cpu_flags() -> str:
 
 
 def spec(value: Any) -> Any:
-    """Argument layout as the compiled code sees it: dtype, ndim, contiguity of arrays."""
+    """Argument layout as the compiled code sees it: dtype, ndim, contiguity of arrays.
+
+    A record (``NamedTuple``) is its type name and its fields' names and layouts.
+    """
     if isinstance(value, np.ndarray):
         return ('array', value.dtype.str, value.ndim, bool(value.flags.c_contiguous),
                 bool(value.flags.writeable))
+    if isinstance(value, tuple) and hasattr(value, '_fields'):
+        return ('record', type(value).__name__,
+                tuple((f, spec(v)) for f, v in zip(value._fields, value)))
     if isinstance(value, tuple):
         return tuple(spec(v) for v in value)
     if isinstance(value, (bool, np.bool_)):
@@ -74,6 +81,12 @@ def spec(value: Any) -> Any:
     if isinstance(value, (float, np.floating)):
         return 'float'
     return type(value).__name__
+
+
+def positions(name: str, kernel: Callable) -> tuple[int, ...]:
+    """Argument positions of the parameters :data:`ENTRY_POINTS` names for entry ``name``."""
+    params = list(inspect.signature(getattr(kernel, 'py_func', kernel)).parameters)
+    return tuple(params.index(p) for p in ENTRY_POINTS[name])
 
 
 def _as_tuples(v: Any) -> Any:
@@ -139,10 +152,11 @@ class Checked:
         self._aot = entry(name)
         self._ids: Optional[list] = None
         self._arrays: tuple = ()
+        self._varying = positions(name, jit)
         if self._aot is not None:
             specs = self._aot[1]
             # scalars convert safely whatever their type; only arrays are checked
-            self._arrays = tuple(i for i in ENTRY_POINTS[name] if isinstance(specs[i], tuple))
+            self._arrays = tuple(i for i in self._varying if isinstance(specs[i], tuple))
 
     def __call__(self, *args: Any) -> Any:
         """Call the compiled module if it takes ``args``, else the JIT."""
@@ -154,7 +168,7 @@ class Checked:
             return self._jit()
         fn, specs = self._aot
         ids = list(map(id, args))
-        for i in ENTRY_POINTS[self.name]:
+        for i in self._varying:
             ids[i] = 0
         if ids != self._ids:
             if spec(args) != specs:

@@ -24,20 +24,14 @@ which empties into the venous compartment ``circulation.drain``; their unknowns 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from hemo_ros.case import Case
 from hemo_ros.solver.circulation.blocks import RootPort, WindkesselBlock
-from hemo_ros.solver.circulation.circuit import Circuit, no_circuit
-from hemo_ros.solver.circulation.kernels import circuit_residual, circuit_values
+from hemo_ros.solver.circulation.circuit import Circuit, CircuitArrays, no_circuit
 from hemo_ros.solver.network import A_, P_, Q_, NetworkMesh
-from hemo_ros.solver.timestepping import TimeScheme
-
-
-def scheme_coefficients(scheme: TimeScheme) -> np.ndarray:
-    """(a0, a1, a2, theta) of ``scheme``, as the compiled circulation rows take them."""
-    return np.array([scheme.a0, scheme.a1, scheme.a2, scheme.theta])
 
 
 @dataclass
@@ -52,8 +46,52 @@ class OutletGroup:
     pc_dofs: np.ndarray
 
 
+class BoundaryArrays(NamedTuple):
+    """What the compiled boundary rows take (``kernels.boundary_residual``, the ``bc`` record).
+
+    Outlet parameters are the :class:`OutletGroup` arrays themselves, so a change in place
+    (``Simulation.set_resistance_scale``, ``set_outlet_flow``) reaches the compiled step.
+    """
+
+    inlet_nodes: np.ndarray       # (k,) first node of each inlet vessel
+    inlet_velocity: np.ndarray    # (k,) bool: the inlet prescribes a mean velocity
+    wk_nodes: np.ndarray          # Windkessel outlets: node, R1, C, R2, p_ven, DOF of p_c
+    wk_R1: np.ndarray
+    wk_C: np.ndarray
+    wk_R2: np.ndarray
+    wk_p_ven: np.ndarray
+    wk_pc: np.ndarray
+    res_nodes: np.ndarray         # resistance outlets: node, R1, p_ven
+    res_R1: np.ndarray
+    res_p_ven: np.ndarray
+    nonrefl_nodes: np.ndarray     # non-reflecting outlets
+    flow_nodes: np.ndarray        # flow outlets and their flows [m^3/s] (set from outside)
+    flow_value: np.ndarray
+    j_first: np.ndarray           # junctions: first end's node per junction; every end's
+    j_nodes: np.ndarray           # node, flow sign and junction; the ends after the first
+    j_signs: np.ndarray           # and the first end of their junction
+    j_index: np.ndarray
+    j_rest: np.ndarray
+    j_rest_first: np.ndarray
+    junction_total: bool          # junctions continue the total pressure p + rho u^2 / 2
+    circuit: CircuitArrays        # the heart and lumped circulation (empty without one)
+
+
+class EndNodes(NamedTuple):
+    """Vessel ends (``kernels.frozen_terms``, the ``ends`` record)."""
+
+    nodes: np.ndarray      # every vessel's proximal then distal end node
+    side: np.ndarray       # -1 proximal, +1 distal
+    nonrefl: np.ndarray    # nodes of the non-reflecting outlets
+
+
 class BoundaryRows:
-    """Residual and Jacobian entries of every row that is not a plain Galerkin row."""
+    """Every row that is not a plain Galerkin row: its parameters and sparsity pattern.
+
+    The compiled step evaluates them from :attr:`arrays` and :attr:`ends`
+    (``kernels.boundary_residual``, ``boundary_values``); the numpy reference of the same
+    rows, for tests, is :class:`hemo_ros.solver.assembly.BoundaryReference`.
+    """
 
     def __init__(self, case: Case, mesh: NetworkMesh) -> None:
         self.mesh = mesh
@@ -69,7 +107,7 @@ class BoundaryRows:
         self.flow_value = np.zeros(self.flow.nodes.size)     # [m^3/s], set by the caller
         self.ndofs = nd + self.wk.nodes.size
         self.circuit = self._circuit(case) if heart else None
-        self.cz = tuple(self.circuit.arrays) if heart else no_circuit()
+        self.cz = self.circuit.arrays if heart else no_circuit()
         self.ndofs += self.circuit.nnew if heart else 0
         ends = [(m.first, -1.0) for m in mesh.vessels.values()]
         ends += [(m.last, 1.0) for m in mesh.vessels.values()]
@@ -79,6 +117,21 @@ class BoundaryRows:
         self.rho = case.blood.density
         self._junction_arrays(mesh)
         self.rows, self.cols = self._pattern()
+        self.arrays = self._record()
+        self.ends = EndNodes(*(np.ascontiguousarray(a, dtype=t) for a, t in
+                               ((self.end_nodes, np.int64), (self.end_side, float),
+                                (self.nonrefl.nodes, np.int64))))
+
+    def _record(self) -> BoundaryArrays:
+        """The compiled rows' record; its parameter arrays are this object's (shared)."""
+        wk, res = self.wk, self.res
+        fields = (self.inlet_nodes, self.inlet_velocity.astype(np.bool_), wk.nodes, wk.R1,
+                  wk.C, wk.R2, wk.p_ven, wk.pc_dofs, res.nodes, res.R1, res.p_ven,
+                  self.nonrefl.nodes, self.flow.nodes, self.flow_value, self.j_first,
+                  self.j_nodes, self.j_signs, self.j_index, self.j_rest, self.j_rest_first)
+        fields = tuple(np.ascontiguousarray(f, dtype=np.int64) if f.dtype.kind == 'i' else f
+                       for f in fields)
+        return BoundaryArrays(*fields, bool(self.junction_total), self.cz)
 
     def _junction_arrays(self, mesh: NetworkMesh) -> None:
         """Flatten all junctions: every end (node, sign, junction index, first end)."""
@@ -125,7 +178,7 @@ class BoundaryRows:
         return (int(self.wk.pc_dofs[hits[0]]), float(self.wk.C[hits[0]])) if hits.size else None
 
     def _pattern(self) -> tuple[np.ndarray, np.ndarray]:
-        """Fixed COO rows/cols of all boundary entries, in the order ``values`` fills."""
+        """Fixed COO rows/cols of all boundary entries, in ``kernels.boundary_values``' order."""
         rc: list[tuple[np.ndarray, np.ndarray]] = []
         b = self.inlet_nodes
         rc += [(3 * b + Q_, 3 * b + Q_), (3 * b + Q_, 3 * b + A_)]
@@ -145,82 +198,3 @@ class BoundaryRows:
         rows = np.concatenate([r for r, _ in rc]).astype(int)
         cols = np.concatenate([c for _, c in rc]).astype(int)
         return rows, cols
-
-    def compat_coefficients(self, x: np.ndarray, delta: np.ndarray,
-                            dpdA: np.ndarray) -> np.ndarray:
-        """l_A at every vessel end from state ``x`` (outgoing characteristic), (nends,)."""
-        return self._char(x, delta, dpdA, self.end_nodes, self.end_side)
-
-    def _char(self, x: np.ndarray, delta: np.ndarray, dpdA: np.ndarray, nodes: np.ndarray,
-              side: np.ndarray) -> np.ndarray:
-        A, q = x[3 * nodes + A_], x[3 * nodes + Q_]
-        d, u = delta[nodes], q / A
-        s = np.sqrt(A * dpdA[nodes] / self.rho + d * (d - 1.0) * u * u)
-        return (d * u + side * s) - 2.0 * d * u
-
-    def incoming_coefficients(self, x: np.ndarray, delta: np.ndarray,
-                              dpdA: np.ndarray) -> np.ndarray:
-        """l_A of the incoming characteristic at the non-reflecting outlets, (k,)."""
-        n = self.nonrefl.nodes
-        return self._char(x, delta, dpdA, n, -np.ones(n.size))
-
-    def residual(self, x: np.ndarray, x_old: np.ndarray, x_older: np.ndarray,
-                 inflow: np.ndarray, l_in: np.ndarray, dt: float, scheme: TimeScheme,
-                 r: np.ndarray) -> None:
-        """Write the boundary rows 3b+1 and the Windkessel rows of residual ``r`` in place.
-
-        ``inflow`` holds each inlet's prescribed flow [m^3/s] or mean velocity [m/s] at the
-        new time level.
-        """
-        b = self.inlet_nodes
-        A, q, p = (x[0: 3 * self.mesh.nnodes].reshape(-1, 3)[:, k] for k in (A_, Q_, P_))
-        r[3 * b + Q_] = q[b] - np.where(self.inlet_velocity, A[b], 1.0) * inflow
-        w = self.wk
-        pc, pc_old, pc_older = x[w.pc_dofs], x_old[w.pc_dofs], x_older[w.pc_dofs]
-        r[3 * w.nodes + Q_] = p[w.nodes] - pc - w.R1 * q[w.nodes]
-        q_old, th = x_old[3 * w.nodes + Q_], scheme.theta
-        rate = (scheme.a0 * pc + scheme.a1 * pc_old + scheme.a2 * pc_older) / dt
-        r[w.pc_dofs] = (w.C * rate - th * (q[w.nodes] - (pc - w.p_ven) / w.R2)
-                        - (1.0 - th) * (q_old - (pc_old - w.p_ven) / w.R2))
-        g = self.res
-        r[3 * g.nodes + Q_] = p[g.nodes] - g.p_ven - g.R1 * q[g.nodes]
-        n = self.nonrefl.nodes
-        r[3 * n + Q_] = (l_in * (A[n] - x_old[3 * n + A_]) + (q[n] - x_old[3 * n + Q_]))
-        r[3 * self.flow.nodes + Q_] = q[self.flow.nodes] - self.flow_value
-        f, n = self.j_rest_first, self.j_rest
-        r[3 * self.j_first + Q_] = np.bincount(self.j_index, self.j_signs * q[self.j_nodes],
-                                               self.j_first.size)
-        r[3 * n + Q_] = (p[f] + self._kinetic(A[f], q[f])) - (p[n] + self._kinetic(A[n], q[n]))
-        if self.circuit is not None:
-            circuit_residual(x, x_old, x_older, dt, scheme_coefficients(scheme), self.cz, r)
-
-    def _kinetic(self, A: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Rho u^2 / 2 for total-pressure junctions, 0 for static ones [Pa]."""
-        return 0.5 * self.rho * (q / A) ** 2 if self.junction_total else 0.0 * A
-
-    def values(self, x: np.ndarray, inflow: np.ndarray, l_in: np.ndarray, dt: float,
-               scheme: TimeScheme) -> np.ndarray:
-        """Jacobian values in the order of ``rows, cols``."""
-        A, q = (x[0: 3 * self.mesh.nnodes].reshape(-1, 3)[:, k] for k in (A_, Q_))
-        b = self.inlet_nodes
-        v = [np.ones(b.size), -np.where(self.inlet_velocity, inflow, 0.0)]
-        for g in (self.wk, self.res):
-            v += [np.ones(g.nodes.size), -g.R1]
-        w = self.wk
-        th = scheme.theta
-        v += [-np.ones(w.nodes.size), w.C * scheme.a0 / dt + th / w.R2,
-              -th * np.ones(w.nodes.size)]
-        v += [l_in, np.ones(l_in.size), np.ones(self.flow.nodes.size)]
-        v += [self.j_signs]
-        for node, sign in ((self.j_rest_first, 1.0), (self.j_rest, -1.0)):
-            dA, dq = self._kinetic_derivatives(A[node], q[node])
-            v += [np.full(node.size, sign), sign * dA, sign * dq]
-        if self.circuit is not None:
-            v.append(np.empty(self.circuit.nvalues))
-            circuit_values(x, dt, scheme_coefficients(scheme), self.cz, v[-1])
-        return np.concatenate(v)
-
-    def _kinetic_derivatives(self, A: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        if not self.junction_total:
-            return 0.0 * A, 0.0 * A
-        return -self.rho * q * q / A ** 3, self.rho * q / A ** 2

@@ -1,7 +1,7 @@
 """Run-time changes of a 1D network's physics: stenoses, haemorrhages, wall stiffness.
 
 :class:`Interventions` keeps the current set of each and writes it into the arrays the
-residual reads (``GalerkinOperator.s_lin``/``s_quad``, ``Simulation.mass_sink``,
+residual reads (``Simulation.elements.s_lin``/``s_quad``, ``Simulation.mass_sink``,
 ``WallSet.modulus_scale``), in place, so the compiled step sees every change at its next
 step. The mesh and the sparsity pattern never change (see :mod:`hemo_ros.solver.lesions`).
 """
@@ -18,7 +18,7 @@ class Interventions:
     """Stenoses, haemorrhages and stiffness factors applied to a 1D ``Simulation``."""
 
     def __init__(self, sim: Any) -> None:
-        for attr in ('op', 'mass_sink', 'walls', 'mesh'):
+        for attr in ('elements', 'mass_sink', 'walls', 'mesh'):
             if not hasattr(sim, attr):
                 raise ValueError('stenosis, hemorrhage and stiffness actions need a 1D network '
                                  'model (this case has axisymmetric vessels). Fix: play them '
@@ -39,7 +39,7 @@ class Interventions:
         s_lin, s_quad = stenosis_gradients(self.sim.mesh, self.sim.walls.A_ref,
                                            list(self.stenoses.values()), blood.viscosity,
                                            blood.density)
-        self.sim.op.s_lin[:], self.sim.op.s_quad[:] = s_lin, s_quad
+        self.sim.elements.s_lin[:], self.sim.elements.s_quad[:] = s_lin, s_quad
 
     def set_hemorrhage(self, vessel: str, rate: float) -> None:
         """Draw ``rate`` [m^3/s] from ``vessel`` (0 stops it)."""

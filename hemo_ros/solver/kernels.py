@@ -8,20 +8,22 @@ those of :mod:`hemo_ros.solver.assembly` and :mod:`hemo_ros.solver.conditions`, 
 the readable reference implementation; ``test/test_kernels.py`` checks that both give the same
 residual and tangent to round-off on every shipped case.
 
-Arguments are grouped in tuples of arrays built once by
-:class:`hemo_ros.solver.stepper.CompiledStepper`:
+Arguments are grouped in records with named fields (``NamedTuple``), each built by the module
+that owns its data and read by field name here:
 
-* ``fe``: element data (enodes, W, dz, N, dN, delta, k0, k1, mass_local), the
-  friction of shear-thinning blood (viscosity table, profile order, wall-layer thickness),
-  the lumped stenosis loss per element (linear and quadratic coefficients, see
-  :mod:`hemo_ros.solver.lesions`) and the nodal mass sinks [m^3/s] (haemorrhage);
-* ``bc``: boundary and junction index arrays and parameters (see ``conditions``), the last
-  item the arrays of the heart and lumped circulation (empty without one; see
-  :mod:`hemo_ros.solver.circulation.kernels`);
-* ``wall``: nodal tube-law form, A_ref, elastic stiffness, Gent limit;
-* ``pat``: the fixed COO pattern mapped to CSC, and the scaling;
-* ``lu``: permuted pattern, L and U storage (numeric values overwritten in place) and the
-  last assembled tangent (CSC data of A).
+* ``fe``: :class:`hemo_ros.solver.elements.Elements` (element geometry and quadrature, momentum
+  and friction coefficients, shear-thinning friction table, lumped stenosis losses of
+  :mod:`hemo_ros.solver.lesions`, nodal mass sinks [m^3/s]);
+* ``bc``: :class:`hemo_ros.solver.conditions.BoundaryArrays` (inlets, outlets, junctions, and
+  the heart and lumped circulation, see :mod:`hemo_ros.solver.circulation.kernels`);
+  ``ends``: :class:`hemo_ros.solver.conditions.EndNodes`;
+* ``wall``: :class:`hemo_ros.solver.stepper.WallArrays` (nodal tube-law form, A_ref, elastic
+  stiffness, Gent limit);
+* ``pat``: :class:`hemo_ros.solver.simulation.TangentLayout` (the fixed COO pattern mapped to
+  CSC, and the scaling);
+* ``red``, ``lu``, ``ws``: :class:`hemo_ros.solver.stepper.PressureElimination`,
+  :class:`~hemo_ros.solver.stepper.FixedLU` (permuted pattern, L and U storage overwritten in
+  place, the last reduced tangent) and :class:`~hemo_ros.solver.stepper.Workspace`.
 
 A run calls the entry points through :mod:`hemo_ros.solver.aot`: machine code compiled ahead
 of time from this file by ``make venv``, loaded without importing numba. Otherwise (and in the
@@ -41,6 +43,8 @@ A_, Q_, P_ = 0, 1, 2
 FORM_ROOT, FORM_OLUFSEN, FORM_GENT, FORM_EXP = 0, 1, 2, 3
 
 OK, NOT_CONVERGED, NOT_FINITE, AREA_NONPOSITIVE, PIVOT_LOST = 0, 1, 2, 3, 4
+# slots of the Newton state array ``NewtonSystem.nstate`` kept across steps
+LU_VALID, LU_AGE, CONTRACTION, FACTORISATIONS, SPATIAL_VALID = 0, 1, 2, 3, 4
 # LLVM fast-math flags of the hot loops: fused multiply-adds, reciprocals and reordered sums
 # (round-off only); not 'nnan'/'ninf', so a NaN or inf still reaches the finiteness checks.
 FAST = {'contract', 'arcp', 'reassoc'}
@@ -225,9 +229,9 @@ def _rows_at_x(x, old, c, w, fe, rho, spatial, rm, rM):
 
     Each point's terms go straight into the element's sums (no scratch): 30 % faster.
     """
-    enodes, W, dz, N, dN = fe[0], fe[1], fe[2], fe[3], fe[4]
-    delta, k0, k1, tab, gamma, layer = fe[5], fe[6], fe[7], fe[9], fe[10], fe[11]
-    s_lin, s_quad = fe[12], fe[13]
+    enodes, W, dz, N, dN = fe.enodes, fe.W, fe.dz, fe.N, fe.dN
+    delta, k0, k1, tab, gamma, layer = fe.delta, fe.k0, fe.k1, fe.tab, fe.gamma, fe.layer
+    s_lin, s_quad = fe.s_lin, fe.s_quad
     newtonian = tab.shape[1] == 0
     irho = 1.0 / rho
     ne, nqp = W.shape
@@ -261,9 +265,9 @@ def _rows_at_x(x, old, c, w, fe, rho, spatial, rm, rM):
 @njit(cache=True, error_model='numpy', fastmath=FAST)
 def _rows_trial_states(x, x_old, old, c, taus, wts, fe, rho, spatial, f, rm, rM):
     """:func:`element_rows` of a scheme with several trial states (Galerkin in time)."""
-    enodes, W, dz, N, dN = fe[0], fe[1], fe[2], fe[3], fe[4]
-    delta, k0, k1, tab, gamma, layer = fe[5], fe[6], fe[7], fe[9], fe[10], fe[11]
-    s_lin, s_quad = fe[12], fe[13]
+    enodes, W, dz, N, dN = fe.enodes, fe.W, fe.dz, fe.N, fe.dN
+    delta, k0, k1, tab, gamma, layer = fe.delta, fe.k0, fe.k1, fe.tab, fe.gamma, fe.layer
+    s_lin, s_quad = fe.s_lin, fe.s_quad
     newtonian = tab.shape[1] == 0
     irho = 1.0 / rho
     ne, nqp = W.shape
@@ -317,8 +321,8 @@ def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old
     ``F`` (nelems, 2, nqp) is scratch space.
     """
     a1, a2, w_old = scheme[1], scheme[2], scheme[4]
-    enodes, N = fe[0], fe[3]
-    ne, nqp = fe[1].shape
+    enodes, N = fe.enodes, fe.N
+    ne, nqp = fe.W.shape
     if w_old != 0.0 and not have_spatial:
         nn = x_old.size // 3
         one = np.ones(1)
@@ -361,8 +365,9 @@ def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out):
 
     ``out`` has shape (5, nelems, 9), local entry i * 3 + j (test i, trial j).
     """
-    enodes, W, dz, N, dN, delta, mass_local = fe[0], fe[1], fe[2], fe[3], fe[4], fe[5], fe[8]
-    k0, k1, tab, gamma, layer, s_lin, s_quad = fe[6], fe[7], fe[9], fe[10], fe[11], fe[12], fe[13]
+    enodes, W, dz, N, dN, delta = fe.enodes, fe.W, fe.dz, fe.N, fe.dN, fe.delta
+    k0, k1, tab, gamma, layer = fe.k0, fe.k1, fe.tab, fe.gamma, fe.layer
+    s_lin, s_quad, mass_local = fe.s_lin, fe.s_quad, fe.mass_local
     newtonian = tab.shape[1] == 0
     ne, nqp = W.shape
     c = scheme[0] / dt
@@ -412,7 +417,7 @@ def characteristic(x, delta, wall, nodes, side, rho):
 
     The wave speed comes from the elastic tube law ``wall`` = (form, A_ref, k, J_m).
     """
-    form, A_ref, k_el, jm = wall
+    form, A_ref, k_el, jm = wall.form, wall.A_ref, wall.k, wall.jm
     out = np.empty(nodes.size)
     for m in range(nodes.size):
         n = nodes[m]
@@ -435,9 +440,13 @@ def _kinetic(A, q, rho, total):
 @njit(cache=True, error_model='numpy')
 def boundary_residual(x, x_old, x_older, inflow, l_in, dt, scheme, bc, rho, r):
     """Write the inlet, outlet, junction and Windkessel rows of ``r`` in place."""
-    (inlet_nodes, inlet_vel, wk_nodes, R1, C, R2, pven, pc, res_nodes, res_R1, res_pven,
-     nr_nodes, flow_nodes, flow_value, j_first, j_nodes, j_signs, j_index, j_rest,
-     j_rest_first, total, circuit) = bc
+    inlet_nodes, inlet_vel = bc.inlet_nodes, bc.inlet_velocity
+    wk_nodes, R1, C, R2 = bc.wk_nodes, bc.wk_R1, bc.wk_C, bc.wk_R2
+    pven, pc, res_nodes, res_R1, res_pven = (bc.wk_p_ven, bc.wk_pc, bc.res_nodes, bc.res_R1,
+                                             bc.res_p_ven)
+    nr_nodes, flow_nodes, flow_value = bc.nonrefl_nodes, bc.flow_nodes, bc.flow_value
+    j_first, j_nodes, j_signs, j_index = bc.j_first, bc.j_nodes, bc.j_signs, bc.j_index
+    j_rest, j_rest_first, total = bc.j_rest, bc.j_rest_first, bc.junction_total
     a0, a1, a2, th = scheme[0], scheme[1], scheme[2], scheme[3]
     for k in range(inlet_nodes.size):
         b = 3 * inlet_nodes[k]
@@ -468,15 +477,17 @@ def boundary_residual(x, x_old, x_older, inflow, l_in, dt, scheme, bc, rho, r):
         kf = _kinetic(x[f + A_], x[f + Q_], rho, total)[0]
         kn = _kinetic(x[n + A_], x[n + Q_], rho, total)[0]
         r[n + Q_] = (x[f + P_] + kf) - (x[n + P_] + kn)
-    circuit_residual(x, x_old, x_older, dt, scheme, circuit, r)
+    circuit_residual(x, x_old, x_older, dt, scheme, bc.circuit, r)
 
 
 @njit(cache=True, error_model='numpy')
 def boundary_values(x, inflow, l_in, dt, scheme, bc, rho, out):
     """Tangent entries of the boundary rows, in the order of ``BoundaryRows.rows/cols``."""
-    (inlet_nodes, inlet_vel, wk_nodes, R1, C, R2, pven, pc, res_nodes, res_R1, res_pven,
-     nr_nodes, flow_nodes, flow_value, j_first, j_nodes, j_signs, j_index, j_rest,
-     j_rest_first, total, circuit) = bc
+    inlet_nodes, inlet_vel, wk_nodes = bc.inlet_nodes, bc.inlet_velocity, bc.wk_nodes
+    R1, C, R2, res_nodes, res_R1 = bc.wk_R1, bc.wk_C, bc.wk_R2, bc.res_nodes, bc.res_R1
+    nr_nodes, flow_nodes = bc.nonrefl_nodes, bc.flow_nodes
+    j_nodes, j_signs = bc.j_nodes, bc.j_signs
+    j_rest, j_rest_first, total = bc.j_rest, bc.j_rest_first, bc.junction_total
     a0, th = scheme[0], scheme[3]
     m = 0
     nb = inlet_nodes.size
@@ -516,7 +527,7 @@ def boundary_values(x, inflow, l_in, dt, scheme, bc, rho, out):
             out[m + n + k] = sign * kA
             out[m + 2 * n + k] = sign * kq
         m += 3 * n
-    circuit_values(x, dt, scheme, circuit, out[m:])
+    circuit_values(x, dt, scheme, bc.circuit, out[m:])
 
 
 # ------------------------------------------------------------------ global system
@@ -532,13 +543,13 @@ def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts,
     nn = dpdA.size
     A = x[0:3 * nn:3].copy()
     p = np.empty(nn)
-    ok = wall_pressure(A, wall[0], wall[1], p0, k, wall[3], p, dpdA)
+    ok = wall_pressure(A, wall.form, wall.A_ref, p0, k, wall.jm, p, dpdA)
     if hold_p:
         for n in range(nn):
             x[3 * n + P_] = p[n]
-    rm, rM = ws[4], ws[5]
-    element_rows(x, x_old, old, scheme[0] / dt, taus, wts, fe, rho, spatial, ws[3], rm, rM)
-    sink = fe[14]
+    rm, rM = ws.rm, ws.rM
+    element_rows(x, x_old, old, scheme[0] / dt, taus, wts, fe, rho, spatial, ws.f, rm, rM)
+    sink = fe.sink
     for n in range(nn):
         r[3 * n + A_] = rm[n] + sink[n]
         r[3 * n + Q_] = rM[n]
@@ -554,7 +565,8 @@ def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts,
 def matrix_data(x, x_old, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc, rho,
                 pat, nbnd, gal, data):
     """Scaled tangent values in CSC order of the fixed pattern, written to ``data``."""
-    mass_end, mass_end_idx, coo_to_csc, entry_scale, nnz = pat[0], pat[1], pat[2], pat[3], pat[4]
+    mass_end, mass_end_idx, coo_to_csc = pat.mass_end, pat.mass_end_index, pat.coo_to_csc
+    entry_scale, nnz = pat.entry_scale, pat.nnz
     galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, gal)
     flat = gal.ravel()
     for m in range(mass_end.size):
@@ -583,7 +595,7 @@ def fold_pressure(full, red, out, ratio):
     times ratio_j = -b_j / a_j of its tube-law row, written to ``ratio`` (nnodes,) for
     :func:`reduced_solve`.
     """
-    src, tgt, fold, a, b = red[3], red[4], red[5], red[6], red[7]
+    src, tgt, fold, a, b = red.src, red.tgt, red.fold, red.a, red.b
     for j in range(a.size):
         ratio[j] = -full[b[j]] / full[a[j]]
     out[:] = 0.0
@@ -603,8 +615,8 @@ def reduced_solve(lu, red, ratio, rhs, dx):
     from the LU of the pressure-eliminated tangent, each dp_j = ratio_j dA_j (``ratio`` of
     :func:`fold_pressure`).
     """
-    keep = red[0]
-    perm_r, perm_c = lu[10], lu[11]
+    keep = red.keep
+    perm_r, perm_c = lu.perm_r, lu.perm_c
     y = np.empty(keep.size)
     for i in range(keep.size):
         y[perm_r[i]] = rhs[keep[i]]
@@ -671,8 +683,9 @@ def lu_numeric(data, lu):
 @njit(cache=True, error_model='numpy', fastmath=FAST)
 def lu_numeric_tol(data, lu, pivot_tol):
     """:func:`lu_numeric` with the smallest accepted |pivot| / column maximum ``pivot_tol``."""
-    (from_B, B_indptr, B_rows, L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag,
-     perm_r, perm_c, w, _) = lu
+    from_B, B_indptr, B_rows, w = lu.order, lu.B_indptr, lu.B_rows, lu.work
+    L_indptr, L_rows, L_vals = lu.L_indptr, lu.L_rows, lu.L_vals
+    U_indptr, U_rows, U_vals, U_diag = lu.U_indptr, lu.U_rows, lu.U_vals, lu.U_diag
     n = U_diag.size
     for j in range(n):
         big = 0.0
@@ -703,7 +716,8 @@ def lu_numeric_tol(data, lu, pivot_tol):
 @njit(cache=True, error_model='numpy', fastmath=FAST)
 def lu_substitute(lu, y):
     """Forward and back substitution in place: y <- U^-1 L^-1 y (the permuted system)."""
-    L_indptr, L_rows, L_vals, U_indptr, U_rows, U_vals, U_diag = lu[3:10]
+    L_indptr, L_rows, L_vals = lu.L_indptr, lu.L_rows, lu.L_vals
+    U_indptr, U_rows, U_vals, U_diag = lu.U_indptr, lu.U_rows, lu.U_vals, lu.U_diag
     n = y.size
     for j in range(n):
         yj = y[j]
@@ -721,7 +735,7 @@ def lu_substitute(lu, y):
 @njit(cache=True, error_model='numpy')
 def lu_solve(lu, b):
     """Solve A x = b with the factors of ``lu_numeric``."""
-    perm_r, perm_c = lu[10], lu[11]
+    perm_r, perm_c = lu.perm_r, lu.perm_c
     n = b.size
     y = np.empty(n)
     for i in range(n):
@@ -776,7 +790,11 @@ def max_abs(v):
 
 @njit(cache=True, error_model='numpy')
 def _worth_refactoring(rho_c, r_norm, tol, ndofs):
-    """Modified-Newton policy of ``Simulation._worth_refactoring`` (rho_c NaN: fresh)."""
+    """Whether to refactorise: the contraction ``rho_c`` (NaN: fresh tangent) is too slow.
+
+    The iterations a rebuilt tangent would save at the observed contraction are weighed
+    against its cost, taken as ``2 + ndofs / 900`` iterations.
+    """
     if np.isnan(rho_c):
         return False
     if rho_c >= 0.5:
@@ -792,7 +810,7 @@ def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho, spa
 
     The characteristics are taken at the mid-step state extrapolated from the last two.
     """
-    end_nodes, end_side, nr_nodes = ends
+    end_nodes, end_side, nr_nodes = ends.nodes, ends.side, ends.nonrefl
     nn = node_delta.size
     x_mid = x_cur + 0.5 * (x_cur - x_prev)
     for i in range(nn):
@@ -804,36 +822,40 @@ def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho, spa
 
 
 @njit(cache=True, error_model='numpy')
-def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, wall, p0, k,
-                ends, node_delta, rho, pat, nbnd, red, full, lu, opts, nstate, spatial, ws,
-                x_out, rs_out):
+def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, p0, k, model, system, x_out,
+                rs_out):
     """Advance one step from ``x_cur``; the new state goes to ``x_out``.
 
-    The nodal pressures are held on their tube laws at every iterate (``residual`` with
-    ``hold_p``), so the Newton system is solved with them eliminated: ``red`` is the map of
-    ``stepper.eliminate_pressure``, ``full`` the last assembled tangent and ``lu`` the LU
-    of its reduced form.
-
-    ``ends`` = (end_nodes, end_side, nonrefl_nodes); ``opts`` = (tol, max_newton, reuse,
-    max_tangent_age); ``nstate`` = [LU valid, LU age, contraction rho, factorisations,
-    ``spatial`` holds the integrands at ``x_cur``] persists across steps; ``ws`` = (F, old,
-    gal, f, rm, rM, ratio) is scratch space of the element loops and the pressure
-    elimination (``fold_pressure``), allocated once. Returns (status,
-    iterations, scaled residual norm); ``rs_out`` holds the last scaled residual (or the
-    non-positive-area indicator) for diagnostics.
+    ``scheme`` is the time scheme's ``stepper.SchemeArrays`` (coefficients, Gauss times and
+    weights); ``model`` the network's equations (``stepper.NetworkModel``: element, boundary,
+    wall and end records, nodal delta, density); ``system`` the Newton system
+    (``stepper.NewtonSystem``). The nodal pressures are held on their tube laws at every
+    iterate (``residual`` with ``hold_p``), so the Newton system is solved with them
+    eliminated: ``system.red`` is the map of ``stepper.eliminate_pressure``, ``system.full``
+    the last assembled tangent and ``system.lu`` the LU of its reduced form.
+    ``system.nstate`` (indexed by ``LU_VALID`` ... ``SPATIAL_VALID``) persists across steps;
+    ``system.spatial`` holds the integrands at ``x_cur`` when ``nstate[SPATIAL_VALID]``;
+    ``system.ws`` is scratch space allocated once. Returns (status, iterations, scaled
+    residual norm); ``rs_out`` holds the last scaled residual (or the non-positive-area
+    indicator) for diagnostics.
     """
-    end_nodes = ends[0]
-    row_scale, col_scale = pat[5], pat[6]
+    coef, taus, wts = scheme.coef, scheme.taus, scheme.wts
+    fe, bc, wall, ends, node_delta, rho = (model.fe, model.bc, model.wall, model.ends,
+                                           model.node_delta, model.rho)
+    pat, nbnd, red, full, lu = system.pat, system.nbnd, system.red, system.full, system.lu
+    opts, nstate, spatial, ws = system.opts, system.nstate, system.spatial, system.ws
+    end_nodes = ends.nodes
+    row_scale, col_scale = pat.row_scale, pat.col_scale
     nn = node_delta.size
     n = x_cur.size
-    F, old, gal = ws[0], ws[1], ws[2]
-    l_end, l_in, old = frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho,
-                                    spatial, nstate[4] != 0.0, F, old)
-    nstate[4] = 0.0
+    F, old, gal = ws.F, ws.old, ws.gal
+    l_end, l_in, old = frozen_terms(x_cur, x_prev, dt, coef, fe, wall, ends, node_delta, rho,
+                                    spatial, nstate[SPATIAL_VALID] != 0.0, F, old)
+    nstate[SPATIAL_VALID] = 0.0
     x0 = 3.0 * (x_cur - x_prev) + x_prev2
     for i in range(nn):
         x0[3 * i] = max(x0[3 * i], 0.5 * x_cur[3 * i])
-    tol, max_newton, reuse, max_age = opts[0], int(opts[1]), opts[2] != 0.0, opts[3]
+    tol, max_newton, reuse, max_age = opts.tol, opts.max_newton, opts.reuse, opts.max_age
     r = np.empty(n)
     dpdA = np.empty(nn)
     rhs = np.empty(n)
@@ -842,15 +864,15 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
         use_old = reuse and attempt == 0
         if not use_old and attempt == 1 and not reuse:
             break
-        if nstate[1] >= max_age:
-            nstate[0] = 0.0
-        have = use_old and nstate[0] != 0.0
-        rho_c = nstate[2] if use_old else np.nan
+        if nstate[LU_AGE] >= max_age:
+            nstate[LU_VALID] = 0.0
+        have = use_old and nstate[LU_VALID] != 0.0
+        rho_c = nstate[CONTRACTION] if use_old else np.nan
         x = x0.copy()
         dx_norm = np.inf
         status = NOT_CONVERGED
         for it in range(max_newton + 1):
-            ok = residual(x, x_cur, x_prev, old, inflow, l_end, l_in, dt, scheme, taus, wts,
+            ok = residual(x, x_cur, x_prev, old, inflow, l_end, l_in, dt, coef, taus, wts,
                           fe, bc, wall, p0, k, end_nodes, rho, r, dpdA, spatial, ws, True)
             for i in range(n):
                 rs_out[i] = r[i] * row_scale[i]
@@ -858,31 +880,31 @@ def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, taus, wts, fe, bc, w
             if not (ok and np.isfinite(r_norm)):
                 return NOT_FINITE, it, r_norm
             if r_norm < tol and dx_norm < np.sqrt(tol):
-                nstate[2] = rho_c
-                nstate[1] += 1.0
-                nstate[4] = 1.0 if taus[taus.size - 1] == 1.0 else 0.0
+                nstate[CONTRACTION] = rho_c
+                nstate[LU_AGE] += 1.0
+                nstate[SPATIAL_VALID] = 1.0 if taus[taus.size - 1] == 1.0 else 0.0
                 x_out[:] = x
                 return OK, it, r_norm
             if it == max_newton:
                 break
             fresh = ((not have) or _worth_refactoring(rho_c, r_norm, tol, n)
-                     or valves_switched(x, bc[21], False))
+                     or valves_switched(x, bc.circuit, False))
             if fresh:
-                valves_switched(x, bc[21], True)
-                matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, dt, scheme, taus, wts, fe, bc,
+                valves_switched(x, bc.circuit, True)
+                matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, dt, coef, taus, wts, fe, bc,
                             rho, pat, nbnd, gal, full)
-                fold_pressure(full, red, lu[13], ws[6])
-                if not lu_numeric(lu[13], lu):
-                    nstate[0] = 0.0
+                fold_pressure(full, red, lu.data, ws.ratio)
+                if not lu_numeric(lu.data, lu):
+                    nstate[LU_VALID] = 0.0
                     return PIVOT_LOST, it, r_norm
-                nstate[0] = 1.0
-                nstate[1] = 0.0
-                nstate[3] += 1.0
+                nstate[LU_VALID] = 1.0
+                nstate[LU_AGE] = 0.0
+                nstate[FACTORISATIONS] += 1.0
                 have = True
                 rho_c = np.nan
             for i in range(n):
                 rhs[i] = -rs_out[i]
-            new_dx = reduced_solve(lu, red, ws[6], rhs, dxs)
+            new_dx = reduced_solve(lu, red, ws.ratio, rhs, dxs)
             if not fresh and np.isfinite(dx_norm):
                 rho_c = new_dx / max(dx_norm, 1e-300)
             dx_norm = new_dx

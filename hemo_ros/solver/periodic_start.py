@@ -75,12 +75,12 @@ def _cumulative_resistance(sim: Any, A: np.ndarray) -> np.ndarray:
 
     In Pa s/m^3.
     """
-    op, mesh = sim.op, sim.mesh
+    mesh, (_, k0, k1) = sim.mesh, sim.element_coefficients
     en = mesh.enodes
     Ae = A[en]                                             # (nelems, 3)
-    K = op.k0 + op.k1 * np.sqrt(Ae)
+    K = k0[:, None] + k1[:, None] * np.sqrt(Ae)
     # trapezoidal rule over each half element (nodes 0-1 and 1-2)
-    g = op.rho * K / Ae ** 2
+    g = sim.case.blood.density * K / Ae ** 2
     half = 0.25 * mesh.element_length[:, None] * (g[:, :2] + g[:, 1:])
     cum = np.zeros(mesh.nnodes)
     for vm in mesh.vessels.values():

@@ -10,17 +10,22 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
-from scipy.sparse import csc_matrix
 
 from hemo_ros.case import Case
 from hemo_ros.solver import aot, kernels
-from hemo_ros.solver.assembly import GalerkinOperator
 from hemo_ros.solver.circulation.circuit import UNIT_SCALE, heart_clock
 from hemo_ros.solver.conditions import BoundaryRows
-from hemo_ros.solver.elements import ElementLineP2
+from hemo_ros.solver.elements import (
+    ElementLineP2,
+    Elements,
+    element_record,
+    galerkin_pattern,
+    line_quadrature,
+    lumped_mass,
+)
 from hemo_ros.solver.models.blood import blood_from_case
 from hemo_ros.solver.models.boundary import (
     BeatClock,
@@ -30,8 +35,8 @@ from hemo_ros.solver.models.boundary import (
 )
 from hemo_ros.solver.network import A_, P_, Q_, NetworkMesh
 from hemo_ros.solver.periodic_start import BeatExtrapolator, mean_inflows, steady_state
-from hemo_ros.solver.profiles import profile_coefficients, shear_thinning_friction
-from hemo_ros.solver.stepper import CompiledStepper
+from hemo_ros.solver.profiles import profile_coefficients
+from hemo_ros.solver.stepper import CompiledStepper, viscosity_table
 from hemo_ros.solver.timestepping import BDF2, GALERKIN, TimeScheme, theta_method
 from hemo_ros.solver.walls import WallSet
 
@@ -53,6 +58,23 @@ class SolverDivergence(RuntimeError):
         self.quantity, self.detail = quantity, detail
 
 
+class TangentLayout(NamedTuple):
+    """Where each assembled tangent entry goes and how it is scaled (``kernels.matrix_data``).
+
+    The entries are the Galerkin blocks (``elements.galerkin_pattern``), the tube-law rows'
+    (p, A) entries of every node, then the boundary rows (``BoundaryRows.rows``), in that
+    order; the scaling changes with dt.
+    """
+
+    mass_end: np.ndarray        # Galerkin entries of mass rows at vessel ends
+    mass_end_index: np.ndarray  # and the end each belongs to
+    coo_to_csc: np.ndarray      # entry -> position in the CSC data (duplicates add)
+    entry_scale: np.ndarray     # row scale x column scale of every entry
+    nnz: int                    # CSC entries
+    row_scale: np.ndarray       # (ndofs,)
+    col_scale: np.ndarray       # (ndofs,)
+
+
 @dataclass(frozen=True)
 class StepInfo:
     """Outcome of one converged step."""
@@ -63,7 +85,14 @@ class StepInfo:
 
 
 class Simulation(BeatClocked):
-    """A 1D network case stepped in time. See the module docstring for the method."""
+    """A 1D network case stepped in time. See the module docstring for the method.
+
+    What the compiled step (:class:`~hemo_ros.solver.stepper.CompiledStepper`) reads is public:
+    ``elements`` (the element record), ``bnd`` (boundary rows and their record), ``walls``,
+    ``node_delta``, ``csc_indices`` / ``csc_indptr`` (the tangent's CSC pattern),
+    ``tangent_layout``, ``x``, ``x_prev``, ``dt`` and the Newton options (``tol``,
+    ``max_newton``, ``reuse_jacobian``, ``max_tangent_age``).
+    """
 
     def __init__(self, case: Case) -> None:
         self.case = case
@@ -76,8 +105,9 @@ class Simulation(BeatClocked):
         self.bnd = BoundaryRows(case, self.mesh)
         self.circuit = self.bnd.circuit
         self.block_probe_names = case.circulation.probes if self.circuit else ()
-        self.op = self._operator()
-        self.mass_sink = np.zeros(self.mesh.nnodes)   # [m^3/s] drawn at each node (haemorrhage)
+        self.elements = self._elements()
+        self.mass_sink = self.elements.sink    # [m^3/s] drawn at each node (haemorrhage)
+        self.lumped = lumped_mass(self.mesh.enodes, self.elements, self.mesh.nnodes)  # [m]
         self.theta = case.solver.theta
         self.time_scheme = case.solver.time_scheme
         self._history = False
@@ -89,7 +119,7 @@ class Simulation(BeatClocked):
         self.ndofs = self.bnd.ndofs
         self._last_rs = np.zeros(self.ndofs)
         self._build_pattern()
-        self._stepper = CompiledStepper(self)
+        self.stepper = CompiledStepper(self)
         self._dt = 0.0
         self.dt = case.solver.dt
         self._base_R = (self.bnd.wk.R1.copy(), self.bnd.wk.R2.copy(), self.bnd.res.R1.copy())
@@ -107,43 +137,61 @@ class Simulation(BeatClocked):
         self.reset()
 
     # ------------------------------------------------------------------ set-up
-    def _operator(self) -> GalerkinOperator:
+    def _elements(self) -> Elements:
+        """The element record: profile coefficients, and the shear-thinning friction table."""
         nu = self.case.blood.viscosity / self.case.blood.density
         coef = [profile_coefficients(v.profile, nu, self.clocks[0].period)
                 for v in self.case.vessels]
+        delta, k0, k1 = (np.array([getattr(c, f) for c in coef]) for f in ('delta', 'k0', 'k1'))
+        self.node_delta = np.ascontiguousarray(delta[self.mesh.node_vessel], dtype=float)
         ev = self.mesh.element_vessel
-        delta, k0, k1 = (np.array([getattr(c, f) for c in coef])[ev]
-                         for f in ('delta', 'k0', 'k1'))
-        self.node_delta = np.array([c.delta for c in coef])[self.mesh.node_vessel]
-        friction = None
-        if self.case.blood.model != 'newtonian':
-            friction = shear_thinning_friction([v.profile for v in self.case.vessels], ev,
-                                               blood_from_case(self.case.blood), nu,
-                                               self.clocks[0].period)
-        return GalerkinOperator(self.mesh.enodes, self.mesh.element_length, delta, k0, k1,
-                                self.case.blood.density, self.mesh.nnodes, friction)
+        #: (delta, k0, k1) of each element's velocity profile (K_R = k0 + k1 sqrt(A) [m^2/s])
+        self.element_coefficients = (delta[ev], k0[ev], k1[ev])
+        rheology = self._rheology()
+        if rheology[0].shape[1] != 0:             # shear-thinning: k0 is the law's 2 pi / rho
+            k0 = np.full(len(self.case.vessels), 2 * np.pi / self.case.blood.density)
+        quad = line_quadrature(self.mesh.element_length)
+        return element_record(self.mesh.enodes, quad, (delta[ev], k0[ev], k1[ev]), rheology,
+                              self.mesh.nnodes)
+
+    def _rheology(self) -> tuple[np.ndarray, ...]:
+        """Viscosity table, profile order and wall-layer thickness [m] per element.
+
+        Empty table for Newtonian blood (the friction is then k0 + k1 sqrt(A)).
+        """
+        case, ev = self.case, self.mesh.element_vessel
+        if case.blood.model == 'newtonian':
+            return np.zeros((3, 0)), np.zeros(ev.size), np.zeros(ev.size)
+        profiles = [case.vessels[i].profile for i in ev]
+        gamma = np.array([p.gamma if p.kind == 'polynomial' else 2.0 for p in profiles])
+        nu = case.blood.viscosity / case.blood.density
+        d = np.sqrt(nu * self.clocks[0].period / (2.0 * np.pi))   # as shear_thinning_friction
+        layer = np.array([d if p.kind == 'flat' else 0.0 for p in profiles])
+        return viscosity_table(blood_from_case(case.blood)), gamma, layer
 
     def _build_pattern(self) -> None:
         """Fixed sparsity of the global matrix and the map from COO entries to CSC data."""
-        nn, op, bnd = self.mesh.nnodes, self.op, self.bnd
-        rows, cols = op.rows.ravel().copy(), op.cols.ravel()
+        nn, bnd = self.mesh.nnodes, self.bnd
+        rows, cols = (rc.ravel() for rc in galerkin_pattern(self.mesh.enodes))
         end_index = np.full(nn, -1)
         end_index[bnd.end_nodes] = np.arange(bnd.end_nodes.size)
         node, kind = rows // 3, rows % 3
         at_end = end_index[node] >= 0
         self._end_set = set(bnd.end_nodes.tolist())
-        self._mass_end = np.flatnonzero(at_end & (kind == A_))
-        self._mass_end_idx = end_index[node[self._mass_end]]
+        self._mass_end = np.flatnonzero(at_end & (kind == A_)).astype(np.int64)
+        self._mass_end_idx = end_index[node[self._mass_end]].astype(np.int64)
         rows[at_end & (kind == Q_)] -= 1          # momentum rows join the compatibility row
         n = np.arange(nn)
         self.rows = np.concatenate([rows, 3 * n + P_, 3 * n + P_, bnd.rows])
         self.cols = np.concatenate([cols, 3 * n + P_, 3 * n + A_, bnd.cols])
         keys = self.cols.astype(np.int64) * self.ndofs + self.rows
-        ukeys, self._coo_to_csc = np.unique(keys, return_inverse=True)
-        self._indices = (ukeys % self.ndofs).astype(np.int32)
+        ukeys, coo_to_csc = np.unique(keys, return_inverse=True)
+        self._coo_to_csc = coo_to_csc.ravel().astype(np.int64)
+        #: CSC row indices and column pointers of the tangent
+        self.csc_indices = (ukeys % self.ndofs).astype(np.int32)
         col_of_key = ukeys // self.ndofs
-        self._indptr = np.searchsorted(col_of_key, np.arange(self.ndofs + 1)).astype(np.int32)
-        self._nnz = ukeys.size
+        self.csc_indptr = np.searchsorted(col_of_key, np.arange(self.ndofs + 1)).astype(np.int32)
+        self._nnz = int(ukeys.size)
 
     @property
     def dt(self) -> float:
@@ -155,7 +203,7 @@ class Simulation(BeatClocked):
         if not value > 0.0:
             raise ValueError('`dt` must be positive.')
         self._dt = float(value)
-        self._stepper.rescale()
+        self.stepper.rescale()
         if hasattr(self, 'x'):
             self._x_prev = self._x_prev2 = self.x.copy()   # no extrapolation across a dt change
             self._history = False
@@ -163,7 +211,7 @@ class Simulation(BeatClocked):
 
     def _scales(self) -> None:
         """Row and column scales that make the Newton system O(1)."""
-        nn, bnd, h = self.mesh.nnodes, self.bnd, self.op.lumped
+        nn, bnd, h = self.mesh.nnodes, self.bnd, self.lumped
         A_s = self.walls.A_ref
         q_s = A_s * U_SCALE
         col = np.empty(self.ndofs)
@@ -185,7 +233,8 @@ class Simulation(BeatClocked):
         if self.circuit is not None:
             self._circuit_scales(row, col)
         self.row_scale, self.col_scale = row, col
-        self._entry_scale = row[self.rows] * col[self.cols]
+        self.tangent_layout = TangentLayout(self._mass_end, self._mass_end_idx, self._coo_to_csc,
+                                            row[self.rows] * col[self.cols], self._nnz, row, col)
 
     def _circuit_scales(self, row: np.ndarray, col: np.ndarray) -> None:
         """Scales of the circulation's own unknowns and rows, by unit.
@@ -245,51 +294,12 @@ class Simulation(BeatClocked):
         self._history = False
 
     # ---------------------------------------------------------------- stepping
-    def _residual(self, x: np.ndarray, ctx: dict) -> tuple[np.ndarray, np.ndarray]:
-        """Full residual at the trial state ``x`` and the nodal dp/dA of the wall laws."""
-        nn, dt, scheme = self.mesh.nnodes, self.dt, ctx['scheme']
-        X = x[0:3 * nn].reshape(-1, 3)
-        rm, rM = self.op.residual_rows(x, ctx['x_old'], ctx['old'], dt, scheme)
-        p_wall, dpdA = self.walls.pressure(X[:, A_], dt)
-        r = np.empty(self.ndofs)
-        R = r[0:3 * nn].reshape(-1, 3)
-        R[:, A_], R[:, Q_], R[:, P_] = rm + self.mass_sink, rM, X[:, P_] - p_wall
-        e = self.bnd.end_nodes
-        r[3 * e + A_] = ctx['l_end'] * (rm[e] + self.mass_sink[e]) + rM[e]
-        self.bnd.residual(x, ctx['x_old'], self._x_prev, ctx['inflow'], ctx['l_in'], dt,
-                          scheme, r)
-        return r, dpdA
+    @property
+    def x_prev(self) -> np.ndarray:
+        """The state one step before ``x`` (the state itself after a reset or a dt change)."""
+        return self._x_prev
 
-    def _matrix(self, x: np.ndarray, dpdA: np.ndarray, ctx: dict) -> csc_matrix:
-        """Scaled tangent matrix at ``x`` (CSC)."""
-        gal = self.op.jacobian_values(x, ctx['x_old'], self.dt, ctx['scheme']).ravel()
-        gal[self._mass_end] *= ctx['l_end'][self._mass_end_idx]
-        nn = self.mesh.nnodes
-        vals = np.concatenate([gal, np.ones(nn), -dpdA,
-                               self.bnd.values(x, ctx['inflow'], ctx['l_in'], self.dt,
-                                               ctx['scheme'])])
-        data = np.bincount(self._coo_to_csc, vals * self._entry_scale, self._nnz)
-        return csc_matrix((data, self._indices, self._indptr), shape=(self.ndofs, self.ndofs))
-
-    def _context(self, t_new: float) -> dict:
-        """Quantities frozen over one step: old state, inflow, characteristic coefficients.
-
-        The characteristic directions are taken at the mid-step state extrapolated from the
-        last two steps, so the non-reflecting condition stays second order in time.
-        """
-        x_old = self.x
-        nA = slice(0, 3 * self.mesh.nnodes, 3)
-        x_mid = x_old + 0.5 * (x_old - self._x_prev)
-        x_mid[nA] = np.maximum(x_mid[nA], 0.5 * x_old[nA])
-        slope = self.walls.elastic_slope(x_mid[nA])
-        inflow = np.array([c.value(t_new) for c in self.clocks])
-        scheme = self._scheme()
-        return {'x_old': x_old, 'inflow': inflow, 'scheme': scheme,
-                'old': self.op.old_terms(x_old, self._x_prev, self.dt, scheme),
-                'l_end': self.bnd.compat_coefficients(x_mid, self.node_delta, slope),
-                'l_in': self.bnd.incoming_coefficients(x_mid, self.node_delta, slope)}
-
-    def _scheme(self) -> TimeScheme:
+    def next_scheme(self) -> TimeScheme:
         """Time scheme of the next step.
 
         BDF2 starts (and restarts after a change of dt) with one backward-Euler step, since
@@ -320,8 +330,8 @@ class Simulation(BeatClocked):
         p0, k = self.walls.step_terms(self.dt)
         x = np.empty(self.ndofs)
         rs = self._last_rs
-        status, iterations, res = self._stepper.step(self.x, self._x_prev, self._x_prev2,
-                                                     inflow, self._scheme(), p0, k, x, rs)
+        status, iterations, res = self.stepper.step(self.x, self._x_prev, self._x_prev2,
+                                                     inflow, self.next_scheme(), p0, k, x, rs)
         if status != kernels.OK:
             self.clocks = clocks
             self._fail(rs, t_new, self._failure(status, rs))
@@ -476,7 +486,7 @@ class Simulation(BeatClocked):
 
     def vessel_volume(self) -> float:
         """Blood in the 1D vessels [m^3]: the integral of A along each, by the element rule."""
-        return float(self.op.lumped @ self.x[0:3 * self.mesh.nnodes:3])
+        return float(self.lumped @ self.x[0:3 * self.mesh.nnodes:3])
 
     def blood_volume(self) -> float:
         """Blood in the vessels, Windkessels, compartments and chambers [m^3]."""

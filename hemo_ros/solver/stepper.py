@@ -1,11 +1,13 @@
 """Python side of the compiled time step: the arrays :mod:`~hemo_ros.solver.kernels` works on.
 
-:class:`CompiledStepper` gathers, once per simulation, the element, boundary, wall and pattern
-arrays of a :class:`~hemo_ros.solver.simulation.Simulation` into the tuples the kernels take,
-and owns the sparse LU: its row and column orders come from one SuperLU factorisation
+:class:`CompiledStepper` gathers, once per simulation, the records the kernels take (the
+element record ``Simulation.elements``, the boundary records of ``BoundaryRows``, the walls,
+the tangent layout) into a :class:`NetworkModel` and a :class:`NewtonSystem`, and owns the
+sparse LU: its row and column orders come from one SuperLU factorisation
 (COLAMD columns, threshold row pivoting), the symbolic pattern is computed once, and every
-later tangent is refactorised numerically in that order inside the compiled step. If a pivot
-degenerates the order is recomputed from the current tangent.
+later tangent is refactorised numerically in that order inside the compiled step. The first
+order is taken on the compiled tangent at the current state (:meth:`CompiledStepper.evaluate`);
+if a pivot degenerates the order is recomputed from the current tangent.
 
 The factorised system is the tangent with the nodal pressures eliminated
 (:func:`eliminate_pressure`): the compiled step keeps every nodal p on its tube law p = f(A)
@@ -14,19 +16,18 @@ takes the LU from 5848 to 3909 unknowns and its fill by about 40 %.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.sparse import csc_matrix
 from scipy.sparse.linalg import splu
 
 from hemo_ros.solver import aot, kernels
+from hemo_ros.solver.conditions import BoundaryArrays, EndNodes
+from hemo_ros.solver.elements import Elements
 from hemo_ros.solver.kernels import A_, P_
-from hemo_ros.solver.models.blood import BloodModel, blood_from_case
+from hemo_ros.solver.models.blood import BloodModel
 from hemo_ros.solver.timestepping import TimeScheme
-
-if TYPE_CHECKING:
-    from hemo_ros.solver.simulation import Simulation
 
 # SuperLU threshold pivoting for the row order: keep the diagonal unless it is below 0.1 x the
 # column's largest entry. On the scaled system this cuts ADAN56's LU fill from 85k to 55k
@@ -36,12 +37,12 @@ FOLD_PRESSURE = aot.Checked('fold_pressure', kernels.fold_pressure)
 LU_SYMBOLIC = aot.Checked('lu_symbolic', kernels.lu_symbolic)
 
 
-def scheme_arrays(scheme: TimeScheme) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def scheme_arrays(scheme: TimeScheme) -> SchemeArrays:
     """(a0, a1, a2, theta, old weight), Gauss times tau_g and weights w_g of ``scheme``."""
     coef = np.array([scheme.a0, scheme.a1, scheme.a2, scheme.theta, scheme.old_weight])
     taus = np.array([t for t, _ in scheme.gauss])
     wts = np.array([w for _, w in scheme.gauss])
-    return coef, taus, wts
+    return SchemeArrays(coef, taus, wts)
 
 
 TABLE_NODES_PER_DECADE = 64   # Hermite error ~ (ln 10 / 64)^4 / 384 ~ 4e-9 of mu
@@ -100,152 +101,213 @@ def eliminate_pressure(indices: np.ndarray, indptr: np.ndarray, n: int, nnodes: 
                   b[np.argsort(rows[b])]))
 
 
+class SchemeArrays(NamedTuple):
+    """A time scheme as the kernels take it (:func:`scheme_arrays`)."""
+
+    coef: np.ndarray    # (a0, a1, a2, theta, old weight)
+    taus: np.ndarray    # Gauss times of the trial states in the step [-]
+    wts: np.ndarray     # and their weights
+
+
+class WallArrays(NamedTuple):
+    """Nodal tube laws of the compiled step (``WallSet.kernel_arrays``, shared in place)."""
+
+    form: np.ndarray    # law code (``kernels.FORM_*``)
+    A_ref: np.ndarray   # reference area [m^2]
+    k: np.ndarray       # elastic stiffness [Pa]
+    jm: np.ndarray      # Gent limit [-]
+
+
+class NetworkModel(NamedTuple):
+    """The equations of one network: what ``kernels.newton_step`` evaluates."""
+
+    fe: Elements              # element record (``Simulation.elements``)
+    bc: BoundaryArrays        # boundary rows (``BoundaryRows.arrays``)
+    wall: WallArrays
+    ends: EndNodes            # vessel ends (``BoundaryRows.ends``)
+    node_delta: np.ndarray    # momentum-flux coefficient per node [-]
+    rho: float                # blood density [kg/m^3]
+
+
+class PressureElimination(NamedTuple):
+    """The tangent without the nodal pressures (:func:`eliminate_pressure`), int64 arrays."""
+
+    keep: np.ndarray      # kept dofs
+    indices: np.ndarray   # reduced CSC row indices
+    indptr: np.ndarray    # and column pointers
+    src: np.ndarray       # per source entry of the full tangent: that entry
+    tgt: np.ndarray       # its reduced entry
+    fold: np.ndarray      # the node whose pressure column it came from (-1: none)
+    a: np.ndarray         # per node: entry of dr/dp of its tube-law row
+    b: np.ndarray         # and of dr/dA
+
+
+class FixedLU(NamedTuple):
+    """A fixed-order sparse LU (:func:`fixed_order_lu`); values refilled in place."""
+
+    order: np.ndarray      # entry p of B = Pr A Pc is A's data[order[p]]
+    B_indptr: np.ndarray   # CSC pattern of B
+    B_rows: np.ndarray
+    L_indptr: np.ndarray   # symbolic and numeric L (unit diagonal not stored)
+    L_rows: np.ndarray
+    L_vals: np.ndarray
+    U_indptr: np.ndarray   # and U (diagonal in U_diag)
+    U_rows: np.ndarray
+    U_vals: np.ndarray
+    U_diag: np.ndarray
+    perm_r: np.ndarray     # row and column permutations
+    perm_c: np.ndarray
+    work: np.ndarray       # (n,) scratch column
+    data: np.ndarray       # the last factorised matrix (CSC data of A)
+
+
+class Workspace(NamedTuple):
+    """Scratch of the compiled step, allocated once."""
+
+    F: np.ndarray       # (nelems, 2, nqp) integrands
+    old: np.ndarray     # (nelems, 2, nqp) old terms
+    gal: np.ndarray     # (5, nelems, 9) Galerkin tangent blocks
+    f: np.ndarray       # (nelems, 2, nqp) trial-state sums
+    rm: np.ndarray      # (nnodes,) Galerkin mass rows
+    rM: np.ndarray      # (nnodes,) and momentum rows
+    ratio: np.ndarray   # (nnodes,) dp/dA of the eliminated pressures
+
+
+class NewtonOptions(NamedTuple):
+    """Tolerance and modified-Newton policy of a step."""
+
+    tol: float          # scaled residual tolerance
+    max_newton: int     # iterations at most
+    reuse: bool         # keep a factorised tangent across iterations and steps
+    max_age: float      # steps a factorised tangent is kept at most
+
+
+class NewtonSystem(NamedTuple):
+    """The Newton system of one network and its reusable LU (``kernels.newton_step``)."""
+
+    pat: Any                      # ``simulation.TangentLayout``
+    nbnd: int                     # boundary entries of the tangent
+    red: PressureElimination
+    full: np.ndarray              # the last assembled (scaled) tangent, CSC data
+    lu: FixedLU
+    opts: NewtonOptions
+    nstate: np.ndarray            # kept across steps, slots ``kernels.LU_VALID`` ...
+    spatial: np.ndarray           # integrands at the last converged state
+    ws: Workspace
+
+
 class CompiledStepper:
     """Kernel arguments of one simulation and the reusable LU of its tangent."""
 
-    def __init__(self, sim: 'Simulation') -> None:
-        op, bnd, walls = sim.op, sim.bnd, sim.walls
+    def __init__(self, sim: Any) -> None:
         self.sim = sim
-        self.rho = rho = float(sim.case.blood.density)
-        tab, gamma, layer = self._rheology(sim)
-        k0 = op.k0[:, 0].copy() if tab.shape[1] == 0 else np.full(gamma.size, 2 * np.pi / rho)
-        self.fe = (op.enodes.astype(np.int64), op.W, op.dz[:, 0].copy(), op.N.copy(),
-                   op.dN.copy(), op.delta[:, 0].copy(), k0, op.k1[:, 0].copy(),
-                   op.mass_local, tab, gamma, layer, op.s_lin, op.s_quad, sim.mass_sink)
-        wk, res = bnd.wk, bnd.res
-        self.bc = (bnd.inlet_nodes.astype(np.int64), bnd.inlet_velocity.astype(np.bool_),
-                   wk.nodes, wk.R1, wk.C, wk.R2, wk.p_ven, wk.pc_dofs.astype(np.int64),
-                   res.nodes, res.R1, res.p_ven, bnd.nonrefl.nodes, bnd.flow.nodes,
-                   bnd.flow_value, bnd.j_first, bnd.j_nodes, bnd.j_signs, bnd.j_index,
-                   bnd.j_rest, bnd.j_rest_first, bool(bnd.junction_total))
-        self.bc = tuple(np.ascontiguousarray(a, dtype=np.int64) if isinstance(a, np.ndarray)
-                        and a.dtype.kind == 'i' else a for a in self.bc) + (bnd.cz,)
-        self.wall = walls.kernel_arrays()
-        self.ends = (bnd.end_nodes.astype(np.int64), bnd.end_side.astype(float),
-                     bnd.nonrefl.nodes.astype(np.int64))
-        self.node_delta = np.ascontiguousarray(sim.node_delta, dtype=float)
+        fe, bnd = sim.elements, sim.bnd
+        self.model = NetworkModel(fe, bnd.arrays, WallArrays(*sim.walls.kernel_arrays()),
+                                  bnd.ends, sim.node_delta, float(sim.case.blood.density))
         self.nbnd = int(bnd.rows.size)
-        self.reduce = eliminate_pressure(sim._indices, sim._indptr, sim.ndofs, sim.mesh.nnodes)
-        self.full = np.zeros(int(sim._nnz))      # the last assembled (scaled) tangent
-        # LU valid, LU age, contraction, factorisations, integrands of `spatial` valid
+        self.reduce = PressureElimination(*eliminate_pressure(
+            sim.csc_indices, sim.csc_indptr, sim.ndofs, sim.mesh.nnodes))
+        self.full = np.zeros(int(sim.csc_indices.size))
         self.nstate = np.zeros(5)
-        self.spatial = np.zeros((op.W.shape[0], 2, op.W.shape[1]))
+        self.spatial = np.zeros((fe.W.shape[0], 2, fe.W.shape[1]))
         self.ws = self.workspace()
         self._spatial_for: np.ndarray | None = None   # the state `spatial` was computed at
-        self.lu: tuple | None = None
+        self.lu: FixedLU | None = None
         self._scheme: tuple = (None, None)     # last time scheme and its arrays
-        self.pat: tuple | None = None
-        self._opts: tuple = (None, None)
+        self._system: NewtonSystem | None = None
         self._newton_step = aot.Checked('newton_step', kernels.newton_step)
 
-    @staticmethod
-    def _rheology(sim: 'Simulation') -> tuple[np.ndarray, ...]:
-        """Viscosity table, profile order and wall-layer thickness [m] per element.
-
-        Empty table for Newtonian blood (the friction is then k0 + k1 sqrt(A)).
-        """
-        case, ne = sim.case, sim.mesh.element_vessel.size
-        if case.blood.model == 'newtonian':
-            return np.zeros((3, 0)), np.zeros(ne), np.zeros(ne)
-        profiles = [case.vessels[i].profile for i in sim.mesh.element_vessel]
-        gamma = np.array([p.gamma if p.kind == 'polynomial' else 2.0 for p in profiles])
-        nu = case.blood.viscosity / case.blood.density
-        d = np.sqrt(nu * sim.clocks[0].period / (2.0 * np.pi))   # as shear_thinning_friction
-        layer = np.array([d if p.kind == 'flat' else 0.0 for p in profiles])
-        return viscosity_table(blood_from_case(case.blood)), gamma, layer
-
-    def workspace(self) -> tuple[np.ndarray, ...]:
-        """Scratch of the step: integrands, old terms, tangent, Galerkin rows, dp/dA ratios."""
-        ne, nqp = self.fe[1].shape
-        nn = self.node_delta.size
-        return (np.empty((ne, 2, nqp)), np.empty((ne, 2, nqp)), np.empty((5, ne, 9)),
-                np.empty((ne, 2, nqp)), np.empty(nn), np.empty(nn), np.zeros(nn))
+    def workspace(self) -> Workspace:
+        """Fresh scratch space of the step."""
+        ne, nqp = self.model.fe.W.shape
+        nn = self.model.node_delta.size
+        return Workspace(np.empty((ne, 2, nqp)), np.empty((ne, 2, nqp)), np.empty((5, ne, 9)),
+                         np.empty((ne, 2, nqp)), np.empty(nn), np.empty(nn), np.zeros(nn))
 
     def rescale(self) -> None:
         """Drop the pattern scaling and the factorised tangent (after a change of dt)."""
-        self.pat = None
-        self.nstate[0] = 0.0
+        self._system = None
+        self.nstate[kernels.LU_VALID] = 0.0
 
-    def _pattern(self) -> tuple:
-        sim = self.sim
-        if self.pat is None:
-            self.pat = (sim._mass_end.astype(np.int64), sim._mass_end_idx.astype(np.int64),
-                        sim._coo_to_csc.astype(np.int64), sim._entry_scale, int(sim._nnz),
-                        sim.row_scale, sim.col_scale)
-        return self.pat
+    def system(self) -> NewtonSystem:
+        """The Newton system now: the current LU, layout and options (rebuilt on change)."""
+        sim, sys_ = self.sim, self._system
+        opts = NewtonOptions(float(sim.tol), int(sim.max_newton), bool(sim.reuse_jacobian),
+                             float(sim.max_tangent_age))
+        if sys_ is None or sys_.lu is not self.lu or sys_.opts != opts:
+            sys_ = self._system = NewtonSystem(
+                sim.tangent_layout, self.nbnd, self.reduce, self.full, self.lu, opts,
+                self.nstate, self.spatial, self.ws)
+        return sys_
+
+    def scheme(self, scheme: TimeScheme) -> SchemeArrays:
+        """The kernels' arrays of ``scheme`` (kept for the last scheme)."""
+        if scheme is not self._scheme[0]:
+            self._scheme = (scheme, scheme_arrays(scheme))
+        return self._scheme[1]
 
     def step(self, x: np.ndarray, x_prev: np.ndarray, x_prev2: np.ndarray,
              inflow: np.ndarray, scheme: TimeScheme, p0: np.ndarray, k: np.ndarray,
              x_out: np.ndarray, rs_out: np.ndarray) -> tuple[int, int, float]:
         """One compiled Newton step; returns (status, iterations, scaled residual norm)."""
-        if scheme is not self._scheme[0]:
-            self._scheme = (scheme, scheme_arrays(scheme))
-        coef, taus, wts = self._scheme[1]
+        arrays = self.scheme(scheme)
         sim = self.sim
-        key = (sim.tol, sim.max_newton, sim.reuse_jacobian, sim.max_tangent_age)
-        if self._opts[0] != key:
-            self._opts = (key, np.array(key, dtype=float))
-        opts = self._opts[1]
         if x is not self._spatial_for:
-            self.nstate[4] = 0.0
+            self.nstate[kernels.SPATIAL_VALID] = 0.0
         for _ in range(3):
             if self.lu is None:
-                self.lu = self._factor_order(x)
-            out = self._newton_step(x, x_prev, x_prev2, inflow, sim.dt, coef, taus, wts,
-                                      self.fe, self.bc, self.wall, p0, k, self.ends,
-                                      self.node_delta, self.rho, self._pattern(), self.nbnd,
-                                      self.reduce, self.full, self.lu, opts, self.nstate,
-                                      self.spatial, self.ws, x_out, rs_out)
+                self.lu = self._factor_order(self.evaluate(x, x, x_prev, inflow, scheme, p0, k))
+            out = self._newton_step(x, x_prev, x_prev2, inflow, sim.dt, arrays, p0, k,
+                                    self.model, self.system(), x_out, rs_out)
             if out[0] != kernels.PIVOT_LOST:
-                sim.factorisations = int(self.nstate[3])
+                sim.factorisations = int(self.nstate[kernels.FACTORISATIONS])
                 self._spatial_for = x_out
                 return out
-            self.lu = self._factor_order(x, self.lu[13])
+            self.lu = self._factor_order(self.lu.data)
         return out
 
-    def evaluate(self, x: np.ndarray, inflow: np.ndarray, scheme: TimeScheme,
-                 p0: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, x: np.ndarray, x_cur: np.ndarray, x_prev: np.ndarray,
+                 inflow: np.ndarray, scheme: TimeScheme, p0: np.ndarray, k: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Residual, nodal dp/dA and scaled tangent (CSC data) at trial state ``x``.
 
-        The compiled counterparts of ``Simulation._residual`` and ``_matrix`` for the step
-        from the simulation's current state, for tests against that reference.
+        For the step from ``x_cur`` (``x_prev`` the state before), with the inflow, time
+        scheme and wall terms ``p0``, ``k`` of that step; nothing of the running step changes.
         """
-        sim = self.sim
+        sim, m = self.sim, self.model
         coef, taus, wts = scheme_arrays(scheme)
         spatial = np.empty_like(self.spatial)
         ws = self.workspace()
-        F, old, gal = ws[:3]
-        l_end, l_in, old = kernels.frozen_terms(sim.x, sim._x_prev, sim.dt, coef, self.fe,
-                                                self.wall, self.ends, self.node_delta,
-                                                self.rho, spatial, False, F, old)
+        l_end, l_in, old = kernels.frozen_terms(x_cur, x_prev, sim.dt, coef, m.fe, m.wall,
+                                                m.ends, m.node_delta, m.rho, spatial, False,
+                                                ws.F, ws.old)
         r, dpdA = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes)
-        kernels.residual(x, sim.x, sim._x_prev, old, inflow, l_end, l_in, sim.dt, coef,
-                         taus, wts, self.fe, self.bc, self.wall, p0, k, self.ends[0], self.rho,
-                         r, dpdA, spatial, ws, False)
-        data = kernels.matrix_data(x, sim.x, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
-                                   wts, self.fe, self.bc, self.rho, self._pattern(), self.nbnd,
-                                   gal, np.empty(self.sim._nnz))
+        kernels.residual(x, x_cur, x_prev, old, inflow, l_end, l_in, sim.dt, coef, taus, wts,
+                         m.fe, m.bc, m.wall, p0, k, m.ends.nodes, m.rho, r, dpdA, spatial, ws,
+                         False)
+        data = kernels.matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
+                                   wts, m.fe, m.bc, m.rho, sim.tangent_layout, self.nbnd,
+                                   ws.gal, np.empty(self.full.size))
         return r, dpdA, data
 
-    def _factor_order(self, x: np.ndarray, data: np.ndarray | None = None) -> tuple:
+    def _factor_order(self, tangent: tuple | np.ndarray) -> FixedLU:
         """Row/column order from SuperLU on a reduced tangent, and the symbolic L, U patterns.
 
-        ``data``: the reduced tangent to order; by default the one at ``x``.
+        ``tangent``: the reduced tangent to order, or the (residual, dp/dA, full tangent) of
+        :meth:`evaluate`, reduced here.
         """
-        sim = self.sim
-        if data is None:
-            ctx = sim._context(sim.t + sim.dt)
-            r, dpdA = sim._residual(x, ctx)
-            data = np.empty(self.reduce[1].size)
-            FOLD_PRESSURE(sim._matrix(x, dpdA, ctx).data, self.reduce, data,
-                          np.empty(sim.mesh.nnodes))
-        self.nstate[0] = 0.0
-        return fixed_order_lu(data, self.reduce[1], self.reduce[2], self.reduce[0].size)
+        data = tangent
+        if isinstance(tangent, tuple):
+            data = np.empty(self.reduce.indices.size)
+            FOLD_PRESSURE(tangent[2], self.reduce, data, np.empty(self.sim.mesh.nnodes))
+        self.nstate[kernels.LU_VALID] = 0.0
+        return fixed_order_lu(data, self.reduce.indices, self.reduce.indptr,
+                              self.reduce.keep.size)
 
 
 def fixed_order_lu(data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int,
                    pivot_threshold: float = PIVOT_THRESHOLD, permc_spec: str = 'COLAMD'
-                   ) -> tuple:
+                   ) -> FixedLU:
     """Storage of a fixed-order sparse LU (``kernels.lu_numeric`` / ``lu_solve``).
 
     The row and column orders come from one SuperLU factorisation of the CSC matrix
@@ -266,6 +328,6 @@ def fixed_order_lu(data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n:
     L_ip, L_rows, U_ip, U_rows = LU_SYMBOLIC(B_indptr, B_rows, n, capacity)
     if L_rows.size == 0 and U_rows.size == 0 and n > 1:
         raise RuntimeError('symbolic LU failed: structurally zero pivot')
-    return (order.astype(np.int64), B_indptr, B_rows, L_ip, L_rows, np.zeros(L_rows.size),
-            U_ip, U_rows, np.zeros(U_rows.size), np.zeros(n), perm_r, perm_c, np.zeros(n),
-            np.zeros(data.size))
+    return FixedLU(order.astype(np.int64), B_indptr, B_rows, L_ip, L_rows,
+                   np.zeros(L_rows.size), U_ip, U_rows, np.zeros(U_rows.size), np.zeros(n),
+                   perm_r, perm_c, np.zeros(n), np.zeros(data.size))

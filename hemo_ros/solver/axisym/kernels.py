@@ -387,7 +387,7 @@ def solve(lu, b, lay):
 @njit(cache=True, error_model='numpy')
 def refactor(x, fe, line, lay, bnd, dpdA, pat, lu, Ub):
     """Tangent at ``x`` (``dpdA`` of the last residual there) refactorised into ``lu``."""
-    data = lu[13]
+    data = lu.data
     tangent(x, fe, line, lay, bnd, dpdA, pat, Ub, data)
     return lu_numeric_tol(data, lu, PIVOT_TOL)
 

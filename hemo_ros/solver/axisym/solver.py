@@ -130,6 +130,12 @@ class AxisymmetricVessel:
         the tangent is refactorised at the current iterate.
     initial_velocity : callable, optional
         u0(eta, z) [m/s] on node arrays (default 0).
+
+    Attributes read by the compiled step (:class:`~.stepper.AxisymStepper`): ``element_mass``
+    (rho int phi_k phi_j per element, (nelems, k, k)), ``keep_block`` (per pattern block, 0 on
+    the Dirichlet rows it drops), ``S_old`` (the spatial residual at the committed state),
+    ``lu_fresh`` (the factorised tangent is the current step's), :meth:`shear_viscosity` and
+    :meth:`inlet_values`.
     """
 
     def __init__(self, mesh: AxisymmetricMesh, blood: Any, wall_law: Any,
@@ -149,7 +155,7 @@ class AxisymmetricVessel:
         self.rho = float(blood.density)
         self.newton_tol, self.max_newton = newton_tol, max_newton
         self.reuse_jacobian, self.max_contraction = bool(reuse_jacobian), float(max_contraction)
-        self._lu, self._lu_fresh, self.factorizations = None, False, 0
+        self._lu, self.lu_fresh, self.factorizations = None, False, 0
         self.wall_thickness = wall_thickness
         self._layout()
         self._build_pattern()
@@ -205,7 +211,7 @@ class AxisymmetricVessel:
              np.concatenate([o, [iR + N, iC]]) if wk else empty),         # 12 WK row
         ]
         self.pattern = SparsePattern(blocks, self.n)
-        self._keep_block = [self.keep[r] for r in self.pattern.block_rows]
+        self.keep_block = [self.keep[r] for r in self.pattern.block_rows]
 
     def _mass_matrix(self) -> None:
         m = self.mesh
@@ -217,7 +223,7 @@ class AxisymmetricVessel:
                           'ee': prod(de, de), 'pd': prod(ph, dp), 'pq': prod(ph, ps),
                           'eq': prod(de, ps), 'zq': prod(dz, ps)}
         Me = self.rho * np.einsum('kq,jq,eq->ekj', m.phi, m.phi, m.dx * m.eta_q)
-        self._Me = Me
+        self.element_mass = Me
         from scipy import sparse
         rows = np.broadcast_to(m.t[:, :, None], Me.shape).ravel()
         cols = np.broadcast_to(m.t[:, None, :], Me.shape).ravel()
@@ -240,15 +246,15 @@ class AxisymmetricVessel:
         self.t = 0.0
         self._history = [self.x.copy()]
         self.wall_state = self.wall.init_state(A)
-        self._S_old = self._spatial(self.x, self.t, jac=False)[0]
+        self.S_old = self._spatial(self.x, self.t, jac=False)[0]
 
     # ------------------------------------------------------------------ physics
     def _split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         pc = x[self.iC] if self.has_wk else 0.0
         return x[:self.iP], x[self.iP:self.iR], x[self.iR:self.iC], pc
 
-    def _viscosity(self, gdot: np.ndarray,
-                   derivative: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    def shear_viscosity(self, gdot: np.ndarray,
+                        derivative: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """Viscosity mu(gdot) [Pa s] and, for the tangent, d mu / d gdot [Pa s^2].
 
         One model call when it has ``viscosity_and_derivative``; none for the derivative
@@ -285,7 +291,7 @@ class AxisymmetricVessel:
         Rq, Rz, pq = Re @ m.psi, (Re @ m.dpsi) * gz, Pe @ m.psi
         eta, W = m.eta_q, m.dx
         gdot = np.abs(ue) / Rq
-        mu, dmu = self._viscosity(gdot, derivative=jac)
+        mu, dmu = self.shear_viscosity(gdot, derivative=jac)
         s = eta * Rz / Rq
         adv = uz - s * ue
         f0 = W * rho * u * adv * eta
@@ -365,7 +371,7 @@ class AxisymmetricVessel:
         U0, _, R0, pc0 = self._split(self.x)
         S, (Jm, Jq) = self._spatial(x, t1, jac)
         self._S_last = S
-        F = th * S + (1.0 - th) * self._S_old
+        F = th * S + (1.0 - th) * self.S_old
         F[:self.iP] += self._M @ (U - U0) / dt
         F[self.iP:self.iR] += self._area_rate(R, R0)
         A = np.pi * R ** 2
@@ -374,7 +380,7 @@ class AxisymmetricVessel:
         F[self.iR:self.iC] = (P - p_w) * wscale
         F[self.dirichlet] = U[self.dirichlet]
         if self.flow_inlet:
-            g = self._inlet_values(t1)
+            g = self.inlet_values(t1)
             F[self.inlet_dir] -= (self.R_ref[0] / R[0]) ** 2 * g
         if self.has_wk:
             o = self.outlet
@@ -383,7 +389,7 @@ class AxisymmetricVessel:
             return F, None
         return F, self._jacobian(x, Jm, Jq, wscale, dpdA, t1)
 
-    def _inlet_values(self, t1: float) -> np.ndarray:
+    def inlet_values(self, t1: float) -> np.ndarray:
         """Inlet nodal velocities at t1 at the reference radius, cached for the step."""
         if getattr(self, '_g_cache', (None,))[0] != t1:
             self._g_cache = (t1, self._inlet_profile(t1))
@@ -401,16 +407,16 @@ class AxisymmetricVessel:
         JqR, JqU = Jq
         Rq = R[m.tz1] @ m.psi1
         JA = np.einsum('iq,mq,eq->eim', m.psi1, m.psi1, m.dz1 * 2.0 * np.pi * Rq) / dt
-        data = [self._Me / dt + th * Juu, th * JuR, th * Jup, JA + th * JqR, th * JqU,
+        data = [self.element_mass / dt + th * Juu, th * JuR, th * Jup, JA + th * JqR, th * JqU,
                 wscale, -dpdA * 2.0 * np.pi * R * wscale, np.ones(self.dirichlet.size)]
         if self.flow_inlet:
-            g = self._inlet_values(t1)
+            g = self.inlet_values(t1)
             data.append(2.0 * self.R_ref[0] ** 2 / R[0] ** 3 * g)
         else:
             data.append(np.zeros(0))
         data += self._windkessel_blocks(U, R, pc)
         masked = (0, 1, 2, 3, 4, 9, 10, 11)   # evolution rows: dropped on Dirichlet rows
-        data = [np.ravel(d) * self._keep_block[i] if i in masked else d
+        data = [np.ravel(d) * self.keep_block[i] if i in masked else d
                 for i, d in enumerate(data)]
         return self.pattern.matrix(data)
 
@@ -457,7 +463,7 @@ class AxisymmetricVessel:
         status, it, nfact, S, scale = self._kernel.newton(x, refactor, self._opts[1])
         if nfact:
             self.factorizations += nfact
-            self._lu, self._lu_fresh, self._lu_dt = self._kernel.lu, True, self.dt
+            self._lu, self.lu_fresh, self._lu_dt = self._kernel.lu, True, self.dt
         self._S_last = S
         if status == kernels.NOT_FINITE:
             self._diverged(self._kernel.dx, scale, 'the Newton update is not finite')
@@ -517,14 +523,14 @@ class AxisymmetricVessel:
     def save_state(self) -> dict[str, Any]:
         """Snapshot of everything that evolves in time (fields, wall history, time)."""
         return {'x': self.x.copy(), 't': self.t, 'history': [h.copy() for h in self._history],
-                'wall_state': copy.deepcopy(self.wall_state), 'S_old': self._S_old.copy()}
+                'wall_state': copy.deepcopy(self.wall_state), 'S_old': self.S_old.copy()}
 
     def restore_state(self, state: dict[str, Any]) -> None:
         """Return to a snapshot of :meth:`save_state` (the factorised tangent is kept)."""
         self.x, self.t = state['x'].copy(), state['t']
         self._history = [h.copy() for h in state['history']]
         self.wall_state = copy.deepcopy(state['wall_state'])
-        self._S_old = state['S_old'].copy()
+        self.S_old = state['S_old'].copy()
         self._g_cache = (None,)
 
     def set_outlet(self, outlet: WindkesselOutlet) -> None:
@@ -542,7 +548,7 @@ class AxisymmetricVessel:
         """
         self._S_last = self._kernel.refactor(x, reorder)
         self._lu = self._kernel.lu
-        self._lu_fresh, self._lu_dt = True, self.dt
+        self.lu_fresh, self._lu_dt = True, self.dt
         self.factorizations += 1
 
     def _residual(self, x: np.ndarray) -> np.ndarray:
@@ -583,7 +589,7 @@ class AxisymmetricVessel:
         self.x = x
         self.t = t1
         self._history = (self._history + [x.copy()])[-3:]
-        self._S_old = self._S_last   # the last residual was evaluated at x, at t1
+        self.S_old = self._S_last   # the last residual was evaluated at x, at t1
 
     def run(self, t_end: float, callback: Optional[Callable[['AxisymmetricVessel'], None]]
             = None) -> None:
@@ -637,7 +643,7 @@ class AxisymmetricVessel:
         h = m.eta[-1] - m.eta[-3]
         due = (0.5 * u[:, 0] - 2.0 * u[:, 1] + 1.5 * u[:, 2]) * 2.0 / h
         dudr = due / self.radius
-        mu, _ = self._viscosity(np.abs(dudr), derivative=False)
+        mu, _ = self.shear_viscosity(np.abs(dudr), derivative=False)
         return -mu * dudr
 
     def hoop_stress(self) -> np.ndarray:

@@ -9,7 +9,7 @@ degenerates).
 from __future__ import annotations
 
 from types import SimpleNamespace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -17,9 +17,6 @@ from hemo_ros.solver.axisym import kernels
 from hemo_ros.solver.kernels import lu_numeric_tol
 from hemo_ros.solver.models.blood import NewtonianBlood
 from hemo_ros.solver.stepper import fixed_order_lu, viscosity_table
-
-if TYPE_CHECKING:
-    from hemo_ros.solver.axisym.solver import AxisymmetricVessel
 
 MASKED_BLOCKS = (0, 1, 2, 3, 4, 9, 10, 11)   # evolution rows: dropped on Dirichlet rows
 # minimum-degree order on A^T + A: 27k entries in L + U on the shipped carotid (COLAMD:
@@ -31,7 +28,7 @@ TABLE_TOL = 1e-8        # largest relative error of the viscosity table between 
 TABLE_RANGE = (1.0e-12, 1.0e9)
 
 
-def blood_table(vessel: 'AxisymmetricVessel') -> tuple[np.ndarray, float]:
+def blood_table(vessel: Any) -> tuple[np.ndarray, float]:
     """Viscosity table of the vessel's blood and its Newtonian viscosity (empty table).
 
     The table (``kernels.viscosity_table``) is refined until it matches the law to
@@ -40,13 +37,13 @@ def blood_table(vessel: 'AxisymmetricVessel') -> tuple[np.ndarray, float]:
     blood = vessel.blood
     if isinstance(blood, NewtonianBlood):
         return np.zeros((3, 0)), float(blood.mu)
-    law = SimpleNamespace(viscosity_and_derivative=vessel._viscosity)
+    law = SimpleNamespace(viscosity_and_derivative=vessel.shear_viscosity)
     if hasattr(blood, 'shear_rate_min'):
         law.shear_rate_min = blood.shear_rate_min
     for per_decade in (64, 128, 256, 512, 1024):
         tab = viscosity_table(law, per_decade, TABLE_RANGE)
         mid = np.exp(0.5 * (tab[0, 1:] + tab[0, :-1]))
-        exact = vessel._viscosity(mid, derivative=False)[0]
+        exact = vessel.shear_viscosity(mid, derivative=False)[0]
         approx = np.array([kernels.viscosity_table(g, tab)[0] for g in mid])
         if np.max(np.abs(approx - exact) / exact) < TABLE_TOL:
             break
@@ -56,7 +53,8 @@ def blood_table(vessel: 'AxisymmetricVessel') -> tuple[np.ndarray, float]:
 class AxisymStepper:
     """Kernel arguments of one axisymmetric vessel and the reusable LU of its tangent."""
 
-    def __init__(self, vessel: 'AxisymmetricVessel') -> None:
+    def __init__(self, vessel: Any) -> None:
+        """``vessel``: an :class:`~hemo_ros.solver.axisym.solver.AxisymmetricVessel`."""
         v, m = vessel, vessel.mesh
         self.v = v
         f64 = np.ascontiguousarray
@@ -66,7 +64,7 @@ class AxisymStepper:
         tab, mu0 = blood_table(v)
         self.fe = (i64(m.t), i64(m.tz), f64(2.0 / m.h_eta), f64(2.0 / m.h_z), f64(m.eta_q),
                    f64(m.dx), f64(m.phi), f64(m.dphi_dxi), f64(m.dphi_dzeta), f64(m.psi),
-                   f64(m.dpsi), f64(v._Me), f64(tab), mu0, v.rho,
+                   f64(m.dpsi), f64(v.element_mass), f64(tab), mu0, v.rho,
                    f64((2.0 / m.h_z)[:, None, None]
                        * np.einsum('eq,iq,mq->eim', -m.dx * m.eta_q, m.dphi_dzeta, m.psi)))
         self.line = (i64(m.tz1), f64(2.0 / m.hz1), f64(m.dz1), f64(m.psi1), f64(m.dpsi1),
@@ -75,7 +73,7 @@ class AxisymStepper:
                      int(v.has_wk), int(v.flow_inlet)), i64(v.in_nodes), i64(v.out_nodes),
                      i64(v.dirichlet), i64(v.inlet_dir))
         p = v.pattern
-        mult = np.concatenate([v._keep_block[i] if i in MASKED_BLOCKS else np.ones(s)
+        mult = np.concatenate([v.keep_block[i] if i in MASKED_BLOCKS else np.ones(s)
                                for i, s in enumerate(p.sizes)])
         self.pat = (i64(p.slot), f64(mult, dtype=float),
                     i64(np.concatenate([[0], np.cumsum(p.sizes)])))
@@ -105,7 +103,7 @@ class AxisymStepper:
             p_out, R1, C, R2, pven = float(o.pressure(t1)), 0.0, 0.0, 1.0, 0.0
         vals = np.array([v.theta, v.dt, p_in, p_out, float(np.atleast_1d(v.R_ref)[0]), R1, C,
                          R2, pven])
-        g = np.ascontiguousarray(v._inlet_values(t1), dtype=float) if v.flow_inlet \
+        g = np.ascontiguousarray(v.inlet_values(t1), dtype=float) if v.flow_inlet \
             else np.zeros(0)
         p0, k = v.wall.step_terms(v.wall_state, v.dt)
         return (vals, g), self._wall_const + (self._nodal(p0), self._nodal(k))
@@ -121,7 +119,7 @@ class AxisymStepper:
         nz = v.mesh.n_zn
         F, S = np.empty(v.n), np.empty(v.n)
         pw, dpdA, Ub = np.empty(nz), np.empty(nz), np.empty(nz)
-        ok = kernels.residual(x, v.x, v._S_old, self.fe, self.line, self.lay, bnd, wall, F, S,
+        ok = kernels.residual(x, v.x, v.S_old, self.fe, self.line, self.lay, bnd, wall, F, S,
                               pw, dpdA, Ub)
         if not ok:
             v.wall.pressure(np.pi * x[v.iR:v.iC] ** 2, v.wall_state, v.dt)   # raises
@@ -144,7 +142,7 @@ class AxisymStepper:
             self._order(data)
             if not lu_numeric_tol(data, self.lu, tol):
                 raise RuntimeError('axisymmetric model: singular tangent')
-        self.lu[13][:] = data
+        self.lu.data[:] = data
         return S
 
     def solve(self, b: np.ndarray) -> np.ndarray:
@@ -162,18 +160,18 @@ class AxisymStepper:
         x_start = x.copy()
         f0 = self.nstate[2]
         self.nstate[0] = 1.0 if refactor_first else 0.0
-        self.nstate[1] = 1.0 if v._lu_fresh else 0.0
+        self.nstate[1] = 1.0 if v.lu_fresh else 0.0
         S, scale = np.empty(v.n), np.empty(v.n)
         for _ in range(3):
             if self.lu is None:
                 self._order(self.evaluate(x)[2])
                 self.nstate[0] = 1.0
-            status, it = kernels.newton_step(x, v.x, v._S_old, self.fe, self.line, self.lay,
+            status, it = kernels.newton_step(x, v.x, v.S_old, self.fe, self.line, self.lay,
                                              bnd, wall, self.pat, self.lu, opts, self.nstate,
                                              scale, S, self.dx)
             if status != kernels.PIVOT_LOST:
                 break
-            self._order(self.lu[13])      # re-pivot on the tangent that lost its pivot
+            self._order(self.lu.data)     # re-pivot on the tangent that lost its pivot
             x[:] = x_start
             self.nstate[0] = 1.0
         if status == kernels.WALL_DOMAIN:

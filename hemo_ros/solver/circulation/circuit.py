@@ -58,10 +58,10 @@ def heart_clock(circ: Circulation) -> BeatClock:
     return BeatClock(PeriodicWaveform(t, np.zeros(4), circ.period))
 
 
-def no_circuit() -> tuple[np.ndarray, ...]:
+def no_circuit() -> CircuitArrays:
     """The compiled rows' arguments of a case without a circulation (all empty)."""
     i, b, f = np.zeros(0, np.int64), np.zeros(0, np.bool_), np.zeros(0)
-    return (i, i, i, f, b, i, i, f, i, f, b, i, i, i, i, b, b, f, f, f, f.copy())
+    return CircuitArrays(i, i, i, f, b, i, i, f, i, f, b, i, i, i, i, b, b, f, f, f, f.copy())
 
 
 def _ints(values: Sequence[int]) -> np.ndarray:

@@ -36,8 +36,10 @@ def diode(dp, g_open, g_closed, width):
 @njit(cache=True, error_model='numpy')
 def circuit_residual(x, x_old, x_older, dt, scheme, cz, r):
     """Write the circulation's rows of the residual ``r`` (its own rows only)."""
-    (own, fr, fc, fv, fd, er, ec, ev, cr, cv, cd, da, db, dra, drb, dda, ddb, go, gc,
-     width, slope) = cz
+    own, fr, fc, fv, fd = cz.own, cz.f_row, cz.f_col, cz.f_val, cz.f_diff
+    er, ec, ev, cr, cv = cz.e_row, cz.e_col, cz.e_val, cz.c_row, cz.c_val
+    da, db, dra, drb, dda, ddb = cz.d_a, cz.d_b, cz.d_row_a, cz.d_row_b, cz.d_diff_a, cz.d_diff_b
+    go, gc, width = cz.g_open, cz.g_closed, cz.width
     a0, a1, a2, th = scheme[0], scheme[1], scheme[2], scheme[3]
     for i in range(own.size):
         r[own[i]] = 0.0
@@ -61,8 +63,9 @@ def circuit_residual(x, x_old, x_older, dt, scheme, cz, r):
 @njit(cache=True, error_model='numpy')
 def circuit_values(x, dt, scheme, cz, out):
     """Tangent entries of the circulation's rows, in the order of ``Circuit.rows/cols``."""
-    (own, fr, fc, fv, fd, er, ec, ev, cr, cv, cd, da, db, dra, drb, dda, ddb, go, gc,
-     width, slope) = cz
+    fr, fv, fd, er, ev = cz.f_row, cz.f_val, cz.f_diff, cz.e_row, cz.e_val
+    da, db, dda, ddb = cz.d_a, cz.d_b, cz.d_diff_a, cz.d_diff_b
+    go, gc, width = cz.g_open, cz.g_closed, cz.width
     a0, th = scheme[0], scheme[3]
     m = 0
     for k in range(fr.size):
@@ -91,7 +94,7 @@ def valves_switched(x, cz, record):
 
     With ``record`` the slopes at ``x`` become the held ones (call it when refactorising).
     """
-    da, db, go, gc, width, slope = cz[11], cz[12], cz[17], cz[18], cz[19], cz[20]
+    da, db, go, gc, width, slope = cz.d_a, cz.d_b, cz.g_open, cz.g_closed, cz.width, cz.slope
     switched = False
     for k in range(da.size):
         g = diode(x[da[k]] - x[db[k]], go[k], gc[k], width[k])[1]
