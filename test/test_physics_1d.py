@@ -112,12 +112,12 @@ def test_prescribed_outlet_flow_is_imposed_and_mass_balances():
     t = np.linspace(0.0, 1.0, 5)
     sim = Simulation(tube(elements=6, inlet=(t, np.full(5, 5e-6)), period=1.0,
                           outlet=Outlet('v', 'flow'), dt=1e-3, initial_pressure=10.9e3))
-    volume0 = np.sum(sim.op.lumped * sim.fields()[:, 0])
+    volume0 = np.sum(sim.lumped * sim.fields()[:, 0])
     for k in range(200):
         sim.set_outlet_flow('v', 4e-6)
         sim.step()
     assert_allclose(sim.probe_values()['z4'][1], 4e-6, rtol=1e-9)
-    gained = np.sum(sim.op.lumped * sim.fields()[:, 0]) - volume0
+    gained = np.sum(sim.lumped * sim.fields()[:, 0]) - volume0
     # 1 ml/s net for 0.2 s. Measured -0.238 %: a start-up offset of about -5e-10 m^3 (the
     # flow starts from rest), nearly the same for 100, 200 or 400 steps. Bound 0.3 %: a
     # mass leak of 0.1 % of the 4 ml/s outflow (0.8e-9 m^3, 0.8 % of the gain) fails.

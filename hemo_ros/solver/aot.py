@@ -35,6 +35,8 @@ SOURCES = (HERE / 'kernels.py', HERE / 'circulation' / 'kernels.py')
 # call); the others (records built once) are checked again only when another object is passed
 ENTRY_POINTS = {
     'newton_step': ('x_cur', 'x_prev', 'x_prev2', 'inflow', 'dt', 'p0', 'k', 'x_out', 'rs_out'),
+    'evaluate': ('x', 'x_cur', 'x_prev', 'inflow', 'dt', 'p0', 'k', 'spatial', 'ws', 'r', 'dpdA',
+                 'data'),
     'probe_fields': ('x',),
     'lu_symbolic': ('B_indptr', 'B_rows', 'n', 'capacity'),
     'fold_pressure': ('full', 'out', 'ratio'),

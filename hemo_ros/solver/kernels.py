@@ -822,6 +822,26 @@ def frozen_terms(x_cur, x_prev, dt, scheme, fe, wall, ends, node_delta, rho, spa
 
 
 @njit(cache=True, error_model='numpy')
+def evaluate(x, x_cur, x_prev, inflow, dt, scheme, p0, k, model, pat, nbnd, spatial, ws, r, dpdA,
+             data):
+    """Residual ``r``, nodal dp/dA ``dpdA`` and scaled tangent ``data`` (CSC) at trial state x.
+
+    For the step from ``x_cur`` (``x_prev`` the state before it), with the records of
+    :func:`newton_step`; ``spatial`` and ``ws`` are scratch, so nothing of a running step
+    changes. Returns False where a tube law is evaluated outside its domain.
+    """
+    coef, taus, wts = scheme.coef, scheme.taus, scheme.wts
+    fe, bc, wall, ends, rho = model.fe, model.bc, model.wall, model.ends, model.rho
+    l_end, l_in, old = frozen_terms(x_cur, x_prev, dt, coef, fe, wall, ends, model.node_delta,
+                                    rho, spatial, False, ws.F, ws.old)
+    ok = residual(x, x_cur, x_prev, old, inflow, l_end, l_in, dt, coef, taus, wts, fe, bc, wall,
+                  p0, k, ends.nodes, rho, r, dpdA, spatial, ws, False)
+    matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, dt, coef, taus, wts, fe, bc, rho, pat, nbnd,
+                ws.gal, data)
+    return ok
+
+
+@njit(cache=True, error_model='numpy')
 def newton_step(x_cur, x_prev, x_prev2, inflow, dt, scheme, p0, k, model, system, x_out,
                 rs_out):
     """Advance one step from ``x_cur``; the new state goes to ``x_out``.

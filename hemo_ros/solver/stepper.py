@@ -216,6 +216,7 @@ class CompiledStepper:
         self._scheme: tuple = (None, None)     # last time scheme and its arrays
         self._system: NewtonSystem | None = None
         self._newton_step = aot.Checked('newton_step', kernels.newton_step)
+        self._evaluate = aot.Checked('evaluate', kernels.evaluate)
 
     def workspace(self) -> Workspace:
         """Fresh scratch space of the step."""
@@ -274,20 +275,11 @@ class CompiledStepper:
         For the step from ``x_cur`` (``x_prev`` the state before), with the inflow, time
         scheme and wall terms ``p0``, ``k`` of that step; nothing of the running step changes.
         """
-        sim, m = self.sim, self.model
-        coef, taus, wts = scheme_arrays(scheme)
-        spatial = np.empty_like(self.spatial)
-        ws = self.workspace()
-        l_end, l_in, old = kernels.frozen_terms(x_cur, x_prev, sim.dt, coef, m.fe, m.wall,
-                                                m.ends, m.node_delta, m.rho, spatial, False,
-                                                ws.F, ws.old)
-        r, dpdA = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes)
-        kernels.residual(x, x_cur, x_prev, old, inflow, l_end, l_in, sim.dt, coef, taus, wts,
-                         m.fe, m.bc, m.wall, p0, k, m.ends.nodes, m.rho, r, dpdA, spatial, ws,
-                         False)
-        data = kernels.matrix_data(x, x_cur, dpdA, inflow, l_end, l_in, sim.dt, coef, taus,
-                                   wts, m.fe, m.bc, m.rho, sim.tangent_layout, self.nbnd,
-                                   ws.gal, np.empty(self.full.size))
+        sim = self.sim
+        r, dpdA, data = np.empty(sim.ndofs), np.empty(sim.mesh.nnodes), np.empty(self.full.size)
+        self._evaluate(x, x_cur, x_prev, inflow, sim.dt, scheme_arrays(scheme), p0, k,
+                       self.model, sim.tangent_layout, self.nbnd, np.empty_like(self.spatial),
+                       self.workspace(), r, dpdA, data)
         return r, dpdA, data
 
     def _factor_order(self, tangent: tuple | np.ndarray) -> FixedLU:
