@@ -174,12 +174,10 @@ def test_first_lu_order_from_the_compiled_tangent_is_the_oracles(path):
     full = ref.matrix(sim.x, ref.residual(sim.x, ctx)[1], ctx).data
     red = st.reduce
     assert isinstance(red, PressureElimination)
-    data = np.empty(red.indices.size)
-    kernels.fold_pressure(full, red, data, np.empty(sim.mesh.nnodes))
-    oracle = fixed_order_lu(data, red.indices, red.indptr, red.keep.size)
+    oracle = fixed_order_lu(st.reduced(full), red.indices, red.indptr, red.keep.size)
     p0, k = sim.walls.step_terms(sim.dt)
-    compiled = st._factor_order(st.evaluate(sim.x, sim.x, sim.x_prev, ctx['inflow'],
-                                            ctx['scheme'], p0, k))
+    _, _, data = st.evaluate(sim.x, sim.x, sim.x_prev, ctx['inflow'], ctx['scheme'], p0, k)
+    compiled = st.factor_order(st.reduced(data))
     for name in ('perm_r', 'perm_c', 'order', 'L_rows', 'U_rows'):
         np.testing.assert_array_equal(getattr(compiled, name), getattr(oracle, name), name)
 

@@ -117,10 +117,21 @@ class BoundaryRows:
         self.rho = case.blood.density
         self._junction_arrays(mesh)
         self.rows, self.cols = self._pattern()
+        self._case_R = (self.wk.R1.copy(), self.wk.R2.copy(), self.res.R1.copy())
         self.arrays = self._record()
         self.ends = EndNodes(*(np.ascontiguousarray(a, dtype=t) for a, t in
                                ((self.end_nodes, np.int64), (self.end_side, float),
                                 (self.nonrefl.nodes, np.int64))))
+
+    def scale_resistances(self, windkessel: np.ndarray, resistance: np.ndarray) -> None:
+        """Outlet resistances = their case values x per-outlet factors (order of ``wk``, ``res``).
+
+        Each Windkessel's R1 and R2 and each resistance outlet's R1, in place: the compiled
+        step reads these arrays (:attr:`arrays`) at its next step.
+        """
+        R1, R2, Rr = self._case_R
+        self.wk.R1[:], self.wk.R2[:] = windkessel * R1, windkessel * R2
+        self.res.R1[:] = resistance * Rr
 
     def _record(self) -> BoundaryArrays:
         """The compiled rows' record; its parameter arrays are this object's (shared)."""

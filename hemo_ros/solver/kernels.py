@@ -36,13 +36,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from hemo_ros.solver.circulation.kernels import circuit_residual, circuit_values, valves_switched
+from hemo_ros.solver.circulation.kernels import (
+    A0,
+    A1,
+    A2,
+    THETA,
+    circuit_residual,
+    circuit_values,
+    valves_switched,
+)
 from hemo_ros.solver.jit import njit
 
 A_, Q_, P_ = 0, 1, 2
 FORM_ROOT, FORM_OLUFSEN, FORM_GENT, FORM_EXP = 0, 1, 2, 3
 
 OK, NOT_CONVERGED, NOT_FINITE, AREA_NONPOSITIVE, PIVOT_LOST = 0, 1, 2, 3, 4
+OLD_WEIGHT = 4   # slot of the old level's spatial weight in a scheme's coefficients (A0 ...)
 # slots of the Newton state array ``NewtonSystem.nstate`` kept across steps
 LU_VALID, LU_AGE, CONTRACTION, FACTORISATIONS, SPATIAL_VALID = 0, 1, 2, 3, 4
 # LLVM fast-math flags of the hot loops: fused multiply-adds, reciprocals and reordered sums
@@ -320,7 +329,7 @@ def old_terms(x_old, x_older, dt, scheme, fe, rho, spatial, have_spatial, F, old
     the last residual of the previous step, which was evaluated at its converged state);
     ``F`` (nelems, 2, nqp) is scratch space.
     """
-    a1, a2, w_old = scheme[1], scheme[2], scheme[4]
+    a1, a2, w_old = scheme[A1], scheme[A2], scheme[OLD_WEIGHT]
     enodes, N = fe.enodes, fe.N
     ne, nqp = fe.W.shape
     if w_old != 0.0 and not have_spatial:
@@ -370,7 +379,7 @@ def galerkin_jacobian(x, x_old, dt, scheme, taus, wts, fe, rho, out):
     s_lin, s_quad, mass_local = fe.s_lin, fe.s_quad, fe.mass_local
     newtonian = tab.shape[1] == 0
     ne, nqp = W.shape
-    c = scheme[0] / dt
+    c = scheme[A0] / dt
     out[:] = 0.0
     out[0] = c * mass_local
     out[3] = c * mass_local
@@ -447,7 +456,7 @@ def boundary_residual(x, x_old, x_older, inflow, l_in, dt, scheme, bc, rho, r):
     nr_nodes, flow_nodes, flow_value = bc.nonrefl_nodes, bc.flow_nodes, bc.flow_value
     j_first, j_nodes, j_signs, j_index = bc.j_first, bc.j_nodes, bc.j_signs, bc.j_index
     j_rest, j_rest_first, total = bc.j_rest, bc.j_rest_first, bc.junction_total
-    a0, a1, a2, th = scheme[0], scheme[1], scheme[2], scheme[3]
+    a0, a1, a2, th = scheme[A0], scheme[A1], scheme[A2], scheme[THETA]
     for k in range(inlet_nodes.size):
         b = 3 * inlet_nodes[k]
         scale = x[b + A_] if inlet_vel[k] else 1.0
@@ -488,7 +497,7 @@ def boundary_values(x, inflow, l_in, dt, scheme, bc, rho, out):
     nr_nodes, flow_nodes = bc.nonrefl_nodes, bc.flow_nodes
     j_nodes, j_signs = bc.j_nodes, bc.j_signs
     j_rest, j_rest_first, total = bc.j_rest, bc.j_rest_first, bc.junction_total
-    a0, th = scheme[0], scheme[3]
+    a0, th = scheme[A0], scheme[THETA]
     m = 0
     nb = inlet_nodes.size
     for k in range(nb):
@@ -548,7 +557,7 @@ def residual(x, x_old, x_older, old, inflow, l_end, l_in, dt, scheme, taus, wts,
         for n in range(nn):
             x[3 * n + P_] = p[n]
     rm, rM = ws.rm, ws.rM
-    element_rows(x, x_old, old, scheme[0] / dt, taus, wts, fe, rho, spatial, ws.f, rm, rM)
+    element_rows(x, x_old, old, scheme[A0] / dt, taus, wts, fe, rho, spatial, ws.f, rm, rM)
     sink = fe.sink
     for n in range(nn):
         r[3 * n + A_] = rm[n] + sink[n]

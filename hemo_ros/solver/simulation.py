@@ -122,7 +122,6 @@ class Simulation(BeatClocked):
         self.stepper = CompiledStepper(self)
         self._dt = 0.0
         self.dt = case.solver.dt
-        self._base_R = (self.bnd.wk.R1.copy(), self.bnd.wk.R2.copy(), self.bnd.res.R1.copy())
         heart = [o.vessel for o in self.bnd.heart_outlets]
         self._outlet_groups = tuple([o.vessel for o in case.outlets if o.kind == kind
                                      and o.vessel not in heart]
@@ -591,11 +590,9 @@ class Simulation(BeatClocked):
             self._pending_resistance = None
 
     def _apply_resistance(self, scales: dict[str, float]) -> None:
-        R1, R2, Rr = self._base_R
         f_wk, f_res, f_heart = (np.array([scales[n] for n in group], dtype=float)
                                 for group in self._outlet_groups)
-        self.bnd.wk.R1[:], self.bnd.wk.R2[:] = f_wk * R1, f_wk * R2
-        self.bnd.res.R1[:] = f_res * Rr
+        self.bnd.scale_resistances(f_wk, f_res)
         if self.circuit is not None:
             self.circuit.set_outlet_resistance(f_heart)
         self._resistance = dict(scales)

@@ -104,7 +104,7 @@ def eliminate_pressure(indices: np.ndarray, indptr: np.ndarray, n: int, nnodes: 
 class SchemeArrays(NamedTuple):
     """A time scheme as the kernels take it (:func:`scheme_arrays`)."""
 
-    coef: np.ndarray    # (a0, a1, a2, theta, old weight)
+    coef: np.ndarray    # (a0, a1, a2, theta, old weight): slots kernels.A0 ... OLD_WEIGHT
     taus: np.ndarray    # Gauss times of the trial states in the step [-]
     wts: np.ndarray     # and their weights
 
@@ -257,14 +257,15 @@ class CompiledStepper:
             self.nstate[kernels.SPATIAL_VALID] = 0.0
         for _ in range(3):
             if self.lu is None:
-                self.lu = self._factor_order(self.evaluate(x, x, x_prev, inflow, scheme, p0, k))
+                _, _, full = self.evaluate(x, x, x_prev, inflow, scheme, p0, k)
+                self.lu = self.factor_order(self.reduced(full))
             out = self._newton_step(x, x_prev, x_prev2, inflow, sim.dt, arrays, p0, k,
                                     self.model, self.system(), x_out, rs_out)
             if out[0] != kernels.PIVOT_LOST:
                 sim.factorisations = int(self.nstate[kernels.FACTORISATIONS])
                 self._spatial_for = x_out
                 return out
-            self.lu = self._factor_order(self.lu.data)
+            self.lu = self.factor_order(self.lu.data)
         return out
 
     def evaluate(self, x: np.ndarray, x_cur: np.ndarray, x_prev: np.ndarray,
@@ -282,16 +283,17 @@ class CompiledStepper:
                        self.workspace(), r, dpdA, data)
         return r, dpdA, data
 
-    def _factor_order(self, tangent: tuple | np.ndarray) -> FixedLU:
-        """Row/column order from SuperLU on a reduced tangent, and the symbolic L, U patterns.
+    def reduced(self, full: np.ndarray) -> np.ndarray:
+        """The tangent ``full`` (CSC data) with the nodal pressures eliminated (CSC data)."""
+        data = np.empty(self.reduce.indices.size)
+        FOLD_PRESSURE(full, self.reduce, data, np.empty(self.sim.mesh.nnodes))
+        return data
 
-        ``tangent``: the reduced tangent to order, or the (residual, dp/dA, full tangent) of
-        :meth:`evaluate`, reduced here.
+    def factor_order(self, data: np.ndarray) -> FixedLU:
+        """Row/column order from SuperLU on the reduced tangent ``data``, symbolic L, U patterns.
+
+        The factorised tangent is invalid until the next numeric refactorisation.
         """
-        data = tangent
-        if isinstance(tangent, tuple):
-            data = np.empty(self.reduce.indices.size)
-            FOLD_PRESSURE(tangent[2], self.reduce, data, np.empty(self.sim.mesh.nnodes))
         self.nstate[kernels.LU_VALID] = 0.0
         return fixed_order_lu(data, self.reduce.indices, self.reduce.indptr,
                               self.reduce.keep.size)

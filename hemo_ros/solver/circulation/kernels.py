@@ -7,17 +7,19 @@ algebraic (held at the new time) or differential (has a storage entry): its non-
 are then weighted theta at the new and 1 - theta at the old level, the rule of the 1D rows and
 Windkessels, so that every volume leaving one store enters another to round-off.
 
-``cz`` (built by :class:`~.circuit.Circuit`, fields of :class:`~.circuit.CircuitArrays`):
-(own rows, F rows, F cols, F values, F differential, E rows, E cols, E values, constant rows,
-constant values, constant differential, diode a, diode b, diode row a, diode row b, diode
-differential a, diode differential b, open conductance, closed conductance, width, diode
-slope at the last factorised tangent).
+``cz`` is a :class:`~.circuit.CircuitArrays` record (built by :class:`~.circuit.Circuit`),
+read by field name; ``scheme`` the time scheme's coefficients, indexed by ``A0``, ``A1``,
+``A2``, ``THETA`` (the 1D step's arrays add ``kernels.OLD_WEIGHT``).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from hemo_ros.solver.jit import njit
+
+# slots of a time scheme's coefficient array: rate = (a0 x + a1 x_old + a2 x_older) / dt, and
+# the weight theta of the new level
+A0, A1, A2, THETA = 0, 1, 2, 3
 
 
 @njit(cache=True, error_model='numpy')
@@ -40,7 +42,7 @@ def circuit_residual(x, x_old, x_older, dt, scheme, cz, r):
     er, ec, ev, cr, cv = cz.e_row, cz.e_col, cz.e_val, cz.c_row, cz.c_val
     da, db, dra, drb, dda, ddb = cz.d_a, cz.d_b, cz.d_row_a, cz.d_row_b, cz.d_diff_a, cz.d_diff_b
     go, gc, width = cz.g_open, cz.g_closed, cz.width
-    a0, a1, a2, th = scheme[0], scheme[1], scheme[2], scheme[3]
+    a0, a1, a2, th = scheme[A0], scheme[A1], scheme[A2], scheme[THETA]
     for i in range(own.size):
         r[own[i]] = 0.0
     for k in range(fr.size):
@@ -66,7 +68,7 @@ def circuit_values(x, dt, scheme, cz, out):
     fr, fv, fd, er, ev = cz.f_row, cz.f_val, cz.f_diff, cz.e_row, cz.e_val
     da, db, dda, ddb = cz.d_a, cz.d_b, cz.d_diff_a, cz.d_diff_b
     go, gc, width = cz.g_open, cz.g_closed, cz.width
-    a0, th = scheme[0], scheme[3]
+    a0, th = scheme[A0], scheme[THETA]
     m = 0
     for k in range(fr.size):
         out[m + k] = fv[k] * (th if fd[k] else 1.0)
