@@ -95,6 +95,21 @@ def test_arguments_of_another_layout_go_to_the_jit():
         'probe_fields')[0]
 
 
+def test_entry_points_are_described_by_parameter_name():
+    """The per-call checked arguments are named; a record's layout includes its field names,
+    so a record of other fields (or a plain tuple) is not taken for it."""
+    assert aot.positions('newton_step', kernels.newton_step) == (0, 1, 2, 3, 4, 6, 7, 10, 11)
+    sim = Simulation(load_case(ROOT / 'config' / 'cases' / 'default.yaml'))
+    fe = sim.elements
+    kind, name, fields = aot.spec(fe)
+    assert (kind, name) == ('record', 'Elements') and [f for f, _ in fields] == list(fe._fields)
+    assert aot.spec(tuple(fe)) != aot.spec(fe)
+    assert aot.spec(fe._replace(tab=np.zeros((3, 0), np.float32))) != aot.spec(fe)
+    newton = sim.stepper._newton_step
+    sim.step()
+    assert newton._ids is not None, 'the compiled module did not take the records'
+
+
 def test_a_stale_module_is_not_loaded(tmp_path, monkeypatch):
     suffix = aot.importlib.machinery.EXTENSION_SUFFIXES[0]
     found = next(f for f in aot.locations() if (f / f'{aot.MODULE}.json').is_file())

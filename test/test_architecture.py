@@ -1,7 +1,7 @@
 """Layout rules of hemo_ros, checked on its import graph (ast over the source, no imports run).
 
 - no import cycle between the modules of hemo_ros (module-level and function-level imports
-  alike; ``if TYPE_CHECKING:`` imports are not counted: they never run);
+  alike, and none either when the ``if TYPE_CHECKING:`` imports are counted);
 - the solver (hemo_ros.solver.*) imports nothing of ros/, io/, cli, studies/, importers/ or
   plotting, and never rclpy;
 - the case package (hemo_ros.case.*) imports nothing of the solver;
@@ -42,15 +42,15 @@ def _is_type_checking(node: ast.If) -> bool:
         isinstance(test, ast.Attribute) and test.attr == 'TYPE_CHECKING')
 
 
-def _imports(tree: ast.AST, in_functions: bool = True):
-    """Import nodes of ``tree``, skipping ``if TYPE_CHECKING:`` blocks (and function bodies
-    unless ``in_functions``)."""
+def _imports(tree: ast.AST, in_functions: bool = True, type_checking: bool = False):
+    """Import nodes of ``tree``, skipping ``if TYPE_CHECKING:`` blocks unless
+    ``type_checking`` (and function bodies unless ``in_functions``)."""
     todo = [tree]
     while todo:
         node = todo.pop()
         if not in_functions and isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
             continue
-        if isinstance(node, ast.If) and _is_type_checking(node):
+        if isinstance(node, ast.If) and _is_type_checking(node) and not type_checking:
             todo.extend(node.orelse)
             continue
         if isinstance(node, (ast.Import, ast.ImportFrom)):
@@ -58,12 +58,14 @@ def _imports(tree: ast.AST, in_functions: bool = True):
         todo.extend(ast.iter_child_nodes(node))
 
 
-def _edges(name: str, in_functions: bool = True) -> list[tuple[str, str, int]]:
+def _edges(name: str, in_functions: bool = True,
+           type_checking: bool = False) -> list[tuple[str, str, int]]:
     """(imported module, imported name or '', line) of every import in module ``name``
-    (without those inside functions unless ``in_functions``)."""
+    (without those inside functions unless ``in_functions``, and without the ``if
+    TYPE_CHECKING:`` ones unless ``type_checking``)."""
     path = MODULES[name]
     out = []
-    for node in _imports(ast.parse(path.read_text(), str(path)), in_functions):
+    for node in _imports(ast.parse(path.read_text(), str(path)), in_functions, type_checking):
         if isinstance(node, ast.Import):
             out += [(a.name, '', node.lineno) for a in node.names]
             continue
@@ -100,9 +102,9 @@ def _loaded_at_start(entry: str) -> set[str]:
     return loaded
 
 
-def _graph() -> dict[str, set[str]]:
-    return {name: {m for m, _, _ in edges if m in MODULES and m != name}
-            for name, edges in EDGES.items()}
+def _graph(edges: dict | None = None) -> dict[str, set[str]]:
+    return {name: {m for m, _, _ in out if m in MODULES and m != name}
+            for name, out in (edges or EDGES).items()}
 
 
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -152,6 +154,12 @@ def test_the_graph_sees_every_module():
 
 def test_no_import_cycles():
     assert _cycles(_graph()) == []
+
+
+def test_no_import_cycles_counting_type_checking_imports():
+    """No pair of modules imports each other even for annotations (e.g. a model and its
+    compiled stepper)."""
+    assert _cycles(_graph({n: _edges(n, type_checking=True) for n in MODULES})) == []
 
 
 def test_cycle_finder_finds_a_cycle():
