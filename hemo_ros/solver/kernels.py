@@ -3,10 +3,13 @@
 One call of :func:`newton_step` advances the whole network by one step: the quantities frozen
 over the step (old-level integrals, characteristic directions), the Newton iterations with the
 modified-Newton policy, the residual and tangent of every row (Galerkin, tube law, inlet,
-outlets, junctions) and the factorisation and solves. The equations and the row layout are
-those of :mod:`hemo_ros.solver.assembly` and :mod:`hemo_ros.solver.conditions`, which stay as
-the readable reference implementation; ``test/test_kernels.py`` checks that both give the same
-residual and tangent to round-off on every shipped case.
+outlets, junctions) and the factorisation and solves; :func:`evaluate` gives the residual and
+tangent at a trial state (the first tangent, whose LU order the run keeps). This is the one
+evaluation a run uses. The row layout is that of :mod:`hemo_ros.solver.conditions` (pattern)
+and :class:`hemo_ros.solver.simulation.TangentLayout`; the numpy oracle
+:mod:`hemo_ros.solver.assembly`, which only tests import, writes the same equations, and
+``test/test_kernels.py`` checks that both give the same residual and tangent to round-off on
+every shipped case.
 
 Arguments are grouped in records with named fields (``NamedTuple``), each built by the module
 that owns its data and read by field name here:
