@@ -201,6 +201,9 @@ PRIVATE_READ_EXEMPT = {
     # query so both compile the same instructions (numba has no option for it)
     'hemo_ros.solver.aot': {'codegen.AOTCPUCodegen._customize_tm_features',
                             'codegen.CPUCodegen._get_host_cpu_features'},
+    # numba keys a kernel's cache entry by its own source file only; kernels that inline the
+    # tube laws of other files add those files to the key (numba has no public hook for it)
+    'hemo_ros.solver.jit': {'cache_file._source_stamp'},
 }
 
 
