@@ -20,14 +20,14 @@ venv: $(STAMP)
 # config/ is read from the source tree, not from .venv/share. The last steps byte-compile the
 # package (where PYTHONDONTWRITEBYTECODE is set nothing else writes the .pyc files, and every
 # start would compile ~40 modules again: ~0.07 s) and compile the solver's step ahead of time
-# (hemo_ros/solver/_step_aot*.so, loaded without importing numba; numba's JIT cache in
+# (hemo_ros/oned/_step_aot*.so, loaded without importing numba; numba's JIT cache in
 # hemo_ros/**/__pycache__ is filled on the way).
 $(STAMP): $(DEPS)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --progress-bar off -r requirements.txt -c constraints.txt
 	$(PIP) install -q --progress-bar off --no-deps --no-build-isolation --use-pep517 -e .
 	$(PY) -m compileall -q hemo_ros
-	$(PY) -m hemo_ros.solver.warmup
+	$(PY) -m hemo_ros.warmup
 	touch $@
 
 test: venv

@@ -27,8 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hemo_ros.case import Case, load_case  # noqa: E402
-from hemo_ros.solver.runner import run_periodic  # noqa: E402
-from hemo_ros.solver.simulation import Simulation  # noqa: E402
+from hemo_ros.oned.simulation import Simulation  # noqa: E402
+from hemo_ros.patient.runner import run_periodic  # noqa: E402
 from hemo_ros.validation import boileau_errors  # noqa: E402
 
 #: The 12 sites of the benchmark's FV output files (openBF's plot script order).

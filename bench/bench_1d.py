@@ -19,7 +19,7 @@ import time
 os.environ.setdefault('OMP_NUM_THREADS', '1')
 
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.solver.simulation import Simulation  # noqa: E402
+from hemo_ros.oned.simulation import Simulation  # noqa: E402
 
 CASES = Path(__file__).resolve().parents[1] / 'config' / 'cases'
 GROUPS = {

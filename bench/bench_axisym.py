@@ -2,14 +2,14 @@
 
 Simulated seconds per wall-clock second (> 1 is faster than real time) over one beat in the
 periodic regime (after two warm-up beats), on the shipped case
-config/cases/common_carotid.yaml built by hemo_ros.solver.axisym.case.axisym_from_case. The
-reference resolution is the one that meets the Womersley accuracy of test/test_axisym.py
+config/cases/common_carotid.yaml built by hemo_ros.axisym.case.axisym_from_case. The
+reference resolution is the one that meets the Womersley accuracy of test/axisym/test_axisym.py
 (8 radial elements graded 2 toward the wall: profile < 0.5 %, WSS < 1 % for alpha <= 15);
 the carotid's alpha is 3.7. Rows vary the axial elements, the time step, the Newton
 tolerance and full vs modified Newton. Then the cost of one factorisation with the
 default (COLAMD) ordering and with a banded DOF order (section by section) is shown, and
 the 1D model on the same case. One core: OMP/OPENBLAS threads are set to 1 before numpy
-loads. The compiled pieces of the step (hemo_ros.solver.axisym.kernels) are timed next to
+loads. The compiled pieces of the step (hemo_ros.axisym.kernels) are timed next to
 the numpy reference assembly. Run: ``PYTHONPATH=. .venv/bin/python bench/bench_axisym.py``.
 """
 import os
@@ -29,8 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 CASE = ROOT / 'config' / 'cases' / 'common_carotid.yaml'
 
+from hemo_ros.axisym.case import axisym_from_case  # noqa: E402
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.solver.axisym.case import axisym_from_case  # noqa: E402
 
 
 def time_axisym(case, n_z, dt, tol, reuse=True, n_r=8):
@@ -86,7 +86,7 @@ def time_factorisations(case, repeat=200):
 
 
 def time_1d(case, dt):
-    from hemo_ros.solver.simulation import Simulation
+    from hemo_ros.oned.simulation import Simulation
     sim = Simulation(dataclasses.replace(case, solver=dataclasses.replace(case.solver, dt=dt)))
     nsteps = int(round(sim.period / dt))
     for _ in range(2 * nsteps):

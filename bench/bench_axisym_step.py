@@ -25,8 +25,8 @@ def main():
     ap.add_argument('--steps', type=int, default=300)
     ap.add_argument('--repeats', type=int, default=5)
     args = ap.parse_args()
+    from hemo_ros.axisym.case import axisym_from_case
     from hemo_ros.case import load_case
-    from hemo_ros.solver.axisym.case import axisym_from_case
     v = axisym_from_case(load_case(CASE))
     warm = int(round(2 * 1.1 / v.dt))
     for _ in range(warm):

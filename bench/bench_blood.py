@@ -16,8 +16,8 @@ import timeit
 
 import numpy as np
 
-from hemo_ros.solver.models.blood import BLOOD_MODELS
-from hemo_ros.solver.rheology_pipe import friction, pipe_flow
+from hemo_ros.laws.blood import BLOOD_MODELS
+from hemo_ros.laws.rheology_pipe import friction, pipe_flow
 
 
 def best_time(fun, number, repeat=7):

@@ -35,8 +35,8 @@ sys.path[:0] = [str(ROOT), str(ROOT / 'bench')]
 from bench_networks import self_errors  # noqa: E402
 
 from hemo_ros.case import Case, load_case  # noqa: E402
-from hemo_ros.solver.runner import beat_record, run_periodic  # noqa: E402
-from hemo_ros.solver.simulation import Simulation  # noqa: E402
+from hemo_ros.oned.simulation import Simulation  # noqa: E402
+from hemo_ros.patient.runner import beat_record, run_periodic  # noqa: E402
 
 CASES = ROOT / 'config' / 'cases'
 

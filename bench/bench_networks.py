@@ -13,7 +13,7 @@ network, ADAN56) and each time step in ``--dt`` (default 1, 2, 5 ms):
 
 Threads are limited to one (OMP/OpenBLAS/MKL) before numpy is imported.
 
-The step is one compiled call (hemo_ros/solver/kernels.py); whole-process figures of
+The step is one compiled call (hemo_ros/oned/kernels.py); whole-process figures of
 ``hemo-sim run`` are in bench/bench_realtime.py.
 
 Usage: PYTHONPATH=. .venv/bin/python bench/bench_networks.py [--cases aortic_bifurcation
@@ -37,8 +37,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hemo_ros.case import Case, load_case  # noqa: E402
-from hemo_ros.solver.runner import beat_record, run_periodic  # noqa: E402
-from hemo_ros.solver.simulation import Simulation  # noqa: E402
+from hemo_ros.oned.simulation import Simulation  # noqa: E402
+from hemo_ros.patient.runner import beat_record, run_periodic  # noqa: E402
 from hemo_ros.validation import rms_errors  # noqa: E402
 
 CASES = ROOT / 'config' / 'cases'

@@ -36,9 +36,9 @@ from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 
 from hemo_ros.case import load_case  # noqa: E402
 from hemo_ros.case.dump import dump_case  # noqa: E402
+from hemo_ros.patient.model import build_model  # noqa: E402
 from hemo_ros.ros import qos  # noqa: E402
 from hemo_ros.ros.node import resolve_case, topic_token  # noqa: E402
-from hemo_ros.solver.model import build_model  # noqa: E402
 
 from ros_helpers import Listener, NodeProcess, diagnostics_values  # noqa: E402
 

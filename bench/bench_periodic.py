@@ -2,7 +2,7 @@
 
 Before: a uniform pressure at rest (mean inflow x parallel outlet resistance) and plain beat
 after beat stepping. After: the steady solution at the mean inflow as the initial state and
-Aitken extrapolation of the beat-start state (hemo_ros.solver.periodic_start). Both stop at
+Aitken extrapolation of the beat-start state (hemo_ros.oned.periodic_start). Both stop at
 the case's own periodicity tolerance (largest change between beats at equal phase, relative
 to the mean pressure and the peak flow). With ``--truth`` the last beat of each run is also
 compared with a run to 3e-6 (plain stepping), the distance still left to the periodic state
@@ -30,8 +30,8 @@ import numpy as np  # noqa: E402
 from tables import write_section  # noqa: E402
 
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.solver import build_model  # noqa: E402
-from hemo_ros.solver.runner import run_periodic  # noqa: E402
+from hemo_ros.patient import build_model  # noqa: E402
+from hemo_ros.patient.runner import run_periodic  # noqa: E402
 from hemo_ros.validation import periodic_resample  # noqa: E402
 
 CASES = ROOT / 'config' / 'cases'
@@ -100,7 +100,7 @@ def main() -> None:
                        'left to periodic after'), rows,
                       ['Before: uniform pressure at rest, plain stepping. After: steady start '
                        'at the mean inflow and Aitken extrapolation of the beat-start state '
-                       '(hemo_ros/solver/periodic_start.py). "left to periodic": the last '
+                       '(hemo_ros/oned/periodic_start.py). "left to periodic": the last '
                        'beat against a plain run to 3e-6 (cases given to --truth).'])
 
 

@@ -1,9 +1,9 @@
 """Cost of a non-Newtonian axisymmetric step relative to a Newtonian one, on the carotid.
 
 The shipped common carotid (config/cases/common_carotid.yaml) built by
-hemo_ros.solver.axisym.case.axisym_from_case at its default resolution (8 radial x 13 axial
+hemo_ros.axisym.case.axisym_from_case at its default resolution (8 radial x 13 axial
 elements, dt = 1 ms, modified Newton, tolerance 1e-6) with each blood law of
-hemo_ros.solver.models.blood at its Cho & Kensey (1991) defaults. Every law starts from the
+hemo_ros.laws.blood at its Cho & Kensey (1991) defaults. Every law starts from the
 same Newtonian state after two beats (the Casson law cannot start from rest: see
 hemo_ros/studies/rheology_axisym.py), runs one beat to adapt, and is timed over the next
 beat (best of ``--repeat`` beats). Printed per law: wall time per step, ratio to the
@@ -25,8 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 CASE = ROOT / 'config' / 'cases' / 'common_carotid.yaml'
 
+from hemo_ros.axisym.case import axisym_from_case  # noqa: E402
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.solver.axisym.case import axisym_from_case  # noqa: E402
 from hemo_ros.studies.rheology import MODELS, with_blood  # noqa: E402
 
 PERIOD = 1.1   # [s], the carotid inflow of Boileau et al. (2015)

@@ -19,9 +19,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.solver.model import build_model  # noqa: E402
-from hemo_ros.solver.runner import run_periodic  # noqa: E402
-from hemo_ros.solver.vitals import BeatMonitor  # noqa: E402
+from hemo_ros.patient.model import build_model  # noqa: E402
+from hemo_ros.patient.runner import run_periodic  # noqa: E402
+from hemo_ros.patient.vitals import BeatMonitor  # noqa: E402
 from hemo_ros.units import MMHG  # noqa: E402
 
 sys.path.insert(0, str(REPO / 'bench'))

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.solver.model import build_model  # noqa: E402
+from hemo_ros.patient.model import build_model  # noqa: E402
 
 
 def step_cost(model, sleep_s: float, steps: int) -> tuple[float, float]:

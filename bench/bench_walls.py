@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT))
 from wall_params import wall  # noqa: E402
 
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.solver.simulation import Simulation  # noqa: E402
+from hemo_ros.oned.simulation import Simulation  # noqa: E402
 
 KINDS = ('linear_elastic', 'kelvin_voigt', 'sls', 'prony', 'two_layer', 'gent')
 

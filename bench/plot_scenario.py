@@ -18,10 +18,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hemo_ros.case import Probe, load_case  # noqa: E402
+from hemo_ros.patient.model import build_model  # noqa: E402
+from hemo_ros.patient.scenario import describe, load_scenario  # noqa: E402
+from hemo_ros.patient.scenario_player import beat_averages, run_scenario  # noqa: E402
 from hemo_ros.plotting import plt, save_figure  # noqa: E402
-from hemo_ros.solver.model import build_model  # noqa: E402
-from hemo_ros.solver.scenario import describe, load_scenario  # noqa: E402
-from hemo_ros.solver.scenario_player import beat_averages, run_scenario  # noqa: E402
 from hemo_ros.units import MMHG  # noqa: E402
 
 CASE = ROOT / 'config' / 'cases' / 'default.yaml'

@@ -27,9 +27,9 @@ sys.path.insert(0, str(ROOT))
 
 from hemo_ros.case import Probe  # noqa: E402
 from hemo_ros.importers.svoned import import_svoned_stenoses  # noqa: E402
-from hemo_ros.solver.model import build_model  # noqa: E402
-from hemo_ros.solver.scenario import scenario_from_dict  # noqa: E402
-from hemo_ros.solver.scenario_player import run_scenario  # noqa: E402
+from hemo_ros.patient.model import build_model  # noqa: E402
+from hemo_ros.patient.scenario import scenario_from_dict  # noqa: E402
+from hemo_ros.patient.scenario_player import run_scenario  # noqa: E402
 
 DECK = ROOT.parent / 'shared' / 'reference' / 'xiao2014_svOneDSolver' / 'svOneD_tube_stenosis_r.in'
 DYN_CM2 = 0.1      # Pa

@@ -4,7 +4,7 @@
 
 Rest: ``config/cases/adult.yaml`` run to its periodic state, the vitals of one beat against
 the ranges of :data:`hemo_ros.studies.patient.RESTING` (each with its source). Responses, on
-``adult_live.yaml`` from its settled state (the figures the tests of ``test/test_adult.py``
+``adult_live.yaml`` from its settled state (the figures the tests of ``test/patient/test_adult.py``
 bound): all resistances x2, 500 ml infused over 20 s, contractility x0.5, heart rate x1.25.
 With ``--hemorrhage``, also 35 % of the blood volume bled from the systemic veins over 10
 minutes with and without the baroreflex (about 10 minutes of compute), compared with the

@@ -33,12 +33,12 @@ sys.path.insert(0, str(ROOT / 'bench'))
 import numpy as np  # noqa: E402
 from tables import markdown_table, write_section  # noqa: E402
 
+from hemo_ros.axisym.carotid import LENGTH, carotid_vessel, run_cycles  # noqa: E402
 from hemo_ros.case import load_case  # noqa: E402
 from hemo_ros.importers import import_openbf  # noqa: E402
+from hemo_ros.patient import build_model  # noqa: E402
+from hemo_ros.patient.runner import run_periodic  # noqa: E402
 from hemo_ros.plotting import MMHG, plt, save_figure  # noqa: E402
-from hemo_ros.solver import build_model  # noqa: E402
-from hemo_ros.solver.axisym.carotid import LENGTH, carotid_vessel, run_cycles  # noqa: E402
-from hemo_ros.solver.runner import run_periodic  # noqa: E402
 
 PERIODIC_TOL = 1e-6   # relative beat-to-beat change that ends each run
 from hemo_ros.validation import BOILEAU_LAGS, boileau_errors  # noqa: E402

@@ -37,7 +37,7 @@ from hemo_ros.units import MMHG
 if TYPE_CHECKING:
     import numpy as np
 
-    from hemo_ros.solver.runner import PeriodicResult
+    from hemo_ros.patient.runner import PeriodicResult
 
 #: Exit status of ``hemo-sim run`` when the beat cap came before periodicity (result written).
 NOT_PERIODIC = 3
@@ -127,11 +127,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise ValueError('--vitals needs the network model: drop --model axisymmetric '
                              '(a case with an axisymmetric vessel gives vitals with --model 1d)')
         return cmd_run_axisymmetric(args)
-    from hemo_ros.solver.model import build_model
-    from hemo_ros.solver.plausibility import record_problems
-    from hemo_ros.solver.runner import Observers, run_periodic
-    from hemo_ros.solver.simulation import SolverDivergence
-    from hemo_ros.solver.vitals import BeatMonitor
+    from hemo_ros.numerics.newton import SolverDivergence
+    from hemo_ros.patient.model import build_model
+    from hemo_ros.patient.plausibility import record_problems
+    from hemo_ros.patient.runner import Observers, run_periodic
+    from hemo_ros.patient.vitals import BeatMonitor
     case = with_overrides(load_case(args.case), args.dt, args.probe)
     out = Path(args.out or f'{case.name}.csv')
     check_run_outputs(args, out)
@@ -300,9 +300,9 @@ def cmd_run_axisymmetric(args: argparse.Namespace) -> int:
     Exit status: 0 done, 2 a step did not converge, 3 the beat cap came before periodicity
     (the last beat is written all the same).
     """
+    from hemo_ros.axisym.case import DEFAULT_N_R, run_case_axisymmetric
     from hemo_ros.io.cycles import save_cycle, write_axisym_csv
-    from hemo_ros.solver.axisym.case import DEFAULT_N_R, run_case_axisymmetric
-    from hemo_ros.solver.memory import check_case_memory
+    from hemo_ros.patient.memory import check_case_memory
     case = with_overrides(load_case(args.case), args.dt, args.probe)
     out = Path(args.out or f'{case.name}.csv')
     npz = out.with_name(out.name + '.profiles.npz')
@@ -336,9 +336,9 @@ def cmd_profiles_plot(args: argparse.Namespace) -> int:
     directly) or a case file (run first with ``args.cycles``/``args.dt``/``args.n_r``);
     ``args.out`` the PNG (default next to the source), ``args.phases`` the instants (8).
     """
+    from hemo_ros.axisym.case import DEFAULT_N_R, run_case_axisymmetric
     from hemo_ros.io.cycles import load_cycle
     from hemo_ros.plotting import plot_profiles
-    from hemo_ros.solver.axisym.case import DEFAULT_N_R, run_case_axisymmetric
     src = Path(args.source)
     if src.suffix == '.npz':
         cycle = load_cycle(src)

@@ -10,7 +10,7 @@ from hemo_ros.cli_checks import check_output_dir
 
 if TYPE_CHECKING:
     from hemo_ros.bedside.record import RecordingMonitor
-    from hemo_ros.solver.model import Model
+    from hemo_ros.patient.model import Model
 
 
 def bedside_recorder(args: argparse.Namespace, model: 'Model', name: str,

@@ -101,7 +101,7 @@ IMPLAUSIBLE = 4     # exit status: written, but outside the plausibility bands
 
 def report_implausible(problems: list[str], beats: Sequence[Any] = ()) -> bool:
     """Say on stderr what of a written result is outside the plausibility bands; True if any."""
-    from hemo_ros.solver.plausibility import beat_problems
+    from hemo_ros.patient.plausibility import beat_problems
     problems = problems + [text for b in beats for text in beat_problems(b)]
     if problems:
         more = f' (and {len(problems) - 5} more)' if len(problems) > 5 else ''

@@ -19,9 +19,9 @@ from hemo_ros.cli_checks import (
 )
 from hemo_ros.io.cycles import write_cycle_csv
 from hemo_ros.io.vitals import write_vitals_csv
-from hemo_ros.solver.model import Model
-from hemo_ros.solver.runner import CycleRecord, PeriodicResult
-from hemo_ros.solver.vitals import BeatMonitor
+from hemo_ros.patient.model import Model
+from hemo_ros.patient.runner import CycleRecord, PeriodicResult
+from hemo_ros.patient.vitals import BeatMonitor
 
 
 def add_scenario_arguments(run: argparse.ArgumentParser) -> None:
@@ -38,11 +38,11 @@ def cmd_run_scenario(args: argparse.Namespace, with_overrides: Callable[..., Cas
     Exit status: 0 done, 1 bad input (raised as ValueError), 2 a step diverged: what was
     computed up to the start of that beat is written all the same, marked partial.
     """
-    from hemo_ros.solver.memory import check_memory, samples_bytes
-    from hemo_ros.solver.model import build_model
-    from hemo_ros.solver.plausibility import record_problems
-    from hemo_ros.solver.scenario import Scenario, load_scenario
-    from hemo_ros.solver.scenario_player import run_scenario
+    from hemo_ros.patient.memory import check_memory, samples_bytes
+    from hemo_ros.patient.model import build_model
+    from hemo_ros.patient.plausibility import record_problems
+    from hemo_ros.patient.scenario import Scenario, load_scenario
+    from hemo_ros.patient.scenario_player import run_scenario
     if args.duration is None:
         raise ValueError('--duration: give the simulated time [s] of the scenario run, e.g. '
                          '--duration 60')

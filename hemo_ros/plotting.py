@@ -12,7 +12,7 @@ matplotlib.use('Agg')
 matplotlib.rcParams['axes.formatter.useoffset'] = False
 import matplotlib.pyplot as plt  # noqa: E402
 
-from hemo_ros.solver.axisym.case import AxisymCycle, refine_profile  # noqa: E402
+from hemo_ros.axisym.case import AxisymCycle, refine_profile  # noqa: E402
 
 MMHG = 133.322387415   # Pa per mmHg
 

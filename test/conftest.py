@@ -3,7 +3,7 @@ import os
 
 import pytest
 
-from hemo_ros.solver.warmup import warm_up
+from hemo_ros.warmup import warm_up
 
 
 @pytest.fixture(scope='session', autouse=True)

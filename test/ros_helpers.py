@@ -268,7 +268,7 @@ class FakeDivergence(RuntimeError):
 
 
 class FakeSimulation:
-    """Tiny test double of the Model protocol (hemo_ros.solver.model) for the runner tests.
+    """Tiny test double of the Model protocol (hemo_ros.patient.model) for the runner tests.
 
     One segment whose nodal flow equals the inlet flow and pressure equals 1e4 * flow; the
     inlet is a constant ``q0`` (or the override). ``diverge_at`` lists step indices that raise

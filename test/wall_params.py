@@ -1,9 +1,9 @@
 """Physical wall parameters shared by the wall-model tests.
 
-The values and their sources now live in :mod:`hemo_ros.solver.models.wall_presets` (the
+The values and their sources now live in :mod:`hemo_ros.laws.wall_presets` (the
 comparison studies use them too); this module re-exports them under the old names.
 """
-from hemo_ros.solver.models.wall_presets import (  # noqa: F401
+from hemo_ros.laws.wall_presets import (  # noqa: F401
     ADVENTITIA,
     MEDIA,
     OMEGA,

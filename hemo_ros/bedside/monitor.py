@@ -1,7 +1,7 @@
 """A bedside monitor on a running model: ECG lead II, radial arterial line and finger PPG.
 
 :class:`BedsideMonitor` follows the model step by step (``after_step`` / ``after_restore``,
-the observer contract of :mod:`hemo_ros.solver.runner`) and hands out, on :meth:`pop`, the
+the observer contract of :mod:`hemo_ros.patient.runner`) and hands out, on :meth:`pop`, the
 samples due since the last call at the rates a monitor records them: the ECG at 500 Hz, the
 arterial line (``ABP``) and the PPG (``PLETH``) at 125 Hz as MIMIC's ICU records hold them,
 with each beat's R peak and pulse arrival time (R peak to the PPG foot). Signals sampled

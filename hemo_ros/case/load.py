@@ -6,7 +6,7 @@ message names the file, the field path (``vessels[2] (name 'd1').wall.E``) and t
 (:func:`field_error`). The keys, units and defaults are those of :mod:`hemo_ros.case.schema`
 (listed in ``docs/case-file.md``). Checks that only a model can make (a tube law's or a blood
 law's own parameter constraints) run when the solver builds the model
-(:func:`hemo_ros.solver.model.check_models`), with the same message form.
+(:func:`hemo_ros.patient.model.check_models`), with the same message form.
 """
 from __future__ import annotations
 

@@ -2,9 +2,9 @@
 
 Everything here is plain data: the solver imports it, it imports nothing of the solver. The
 names of the models (wall kinds, blood laws and their parameters, outlet and inlet kinds)
-are listed here; the solver's registries (``hemo_ros.solver.models.wall.WALL_MODELS``,
-``hemo_ros.solver.models.blood.BLOOD_MODELS``) implement them, and
-``test/test_architecture.py`` checks that the two agree. All values are SI (m, s, kg, Pa,
+are listed here; the solver's registries (``hemo_ros.laws.wall.WALL_MODELS``,
+``hemo_ros.laws.blood.BLOOD_MODELS``) implement them, and
+``test/package/test_architecture.py`` checks that the two agree. All values are SI (m, s, kg, Pa,
 m^3/s). The keys, units, defaults and errors are listed in ``docs/case-file.md``.
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ class Blood:
     viscosity: float = 4.0e-3
     model: str = 'newtonian'
     # (name, value) pairs of the non-Newtonian law's parameters, SI units; names as in
-    # hemo_ros.solver.models.blood.model_parameters(model), unset ones keep their defaults.
+    # hemo_ros.laws.blood.model_parameters(model), unset ones keep their defaults.
     parameters: tuple[tuple[str, float], ...] = ()
 
 
@@ -61,7 +61,7 @@ class Wall:
     kind 'linear_elastic': p = p_ref + E h / (R_ref (1 - nu^2)) (sqrt(A/A_ref) - 1), the
     radius given for the vessel being R_ref, the lumen radius at ``reference_pressure``.
     Other kinds ('kelvin_voigt', 'sls', 'prony', 'two_layer', 'gent') are documented in
-    hemo_ros.solver.models and use the extra fields below.
+    hemo_ros.laws and use the extra fields below.
     kind 'olufsen': p = p_ref + 4/3 (k1 exp(k2 R_ref) + k3) (1 - sqrt(A_ref/A))
     (Olufsen 2000), k1 [Pa], k2 [1/m], k3 [Pa].
     kind 'exponential': p = p_ref exp(beta (sqrt(A/A_ref) - 1)) above p_ref, beta = E h /
@@ -340,7 +340,7 @@ TIME_SCHEMES = ('theta', 'bdf2', 'galerkin')
 VESSEL_MODELS = ('1d', 'axisymmetric')
 
 #: Blood laws (``blood.model``) and the names ``blood.parameters`` may set for each [SI];
-#: implemented by ``hemo_ros.solver.models.blood.BLOOD_MODELS``.
+#: implemented by ``hemo_ros.laws.blood.BLOOD_MODELS``.
 BLOOD_PARAMETERS: dict[str, tuple[str, ...]] = {
     'newtonian': (),
     'power_law': ('consistency', 'flow_index', 'shear_rate_min'),
@@ -359,7 +359,7 @@ THICKNESS_LAW_KEYS = ('a', 'b', 'c', 'd')
 ELASTIC_KEYS = ('E', 'thickness', 'thickness_distal', 'thickness_law', 'poisson',
                 'reference_pressure')
 #: Wall kinds (``wall.type``) and their keys; implemented by the tube laws registered in
-#: ``hemo_ros.solver.models.wall.WALL_MODELS``.
+#: ``hemo_ros.laws.wall.WALL_MODELS``.
 WALL_KEYS: dict[str, tuple[str, ...]] = {
     'linear_elastic': ELASTIC_KEYS,
     'exponential': ELASTIC_KEYS,

@@ -3,7 +3,7 @@
 Per probe systolic, diastolic, mean and pulse pressure [Pa]; the augmentation index [%] at
 the design's central probe; ``pwv`` [m/s] between the case's ``pwv_probes``; heart rate [Hz],
 stroke volume [m^3] (the inflow per beat the subject's case prescribes) and cardiac output
-[m^3/s]. The pressures and the PWV come from :mod:`hemo_ros.solver.vitals`, the code that
+[m^3/s]. The pressures and the PWV come from :mod:`hemo_ros.patient.vitals`, the code that
 reports a live patient's vitals.
 """
 from __future__ import annotations
@@ -14,8 +14,8 @@ import numpy as np
 
 from hemo_ros.case import Case
 from hemo_ros.cohort.modifiers import beat_volume, ejection_interval
-from hemo_ros.solver.runner import CycleRecord
-from hemo_ros.solver.vitals import augmentation_index, beat_vitals, pwv_pair, wave_foot
+from hemo_ros.patient.runner import CycleRecord
+from hemo_ros.patient.vitals import augmentation_index, beat_vitals, pwv_pair, wave_foot
 
 PROBE_INDICES = ('systolic', 'diastolic', 'mean', 'pulse_pressure')
 SCALAR_INDICES = ('augmentation_index', 'pwv', 'heart_rate', 'stroke_volume', 'cardiac_output')
@@ -42,7 +42,7 @@ def from_diastole(t: np.ndarray, period: float, pressures: dict[str, np.ndarray]
 
     The recorded beat starts with the inflow, but at a higher heart rate the pressure
     minimum, and a distal wave's foot, can fall at its very end; foot detection
-    (:func:`hemo_ros.solver.vitals.wave_foot`) needs the upstroke after the minimum.
+    (:func:`hemo_ros.patient.vitals.wave_foot`) needs the upstroke after the minimum.
     Returns times from the new start [s], uniform as the record's, and the re-cut signals.
     """
     n = t.size
@@ -65,7 +65,7 @@ def pwv(case: Case, t: np.ndarray, period: float,
         pressures: dict[str, np.ndarray]) -> Optional[float]:
     """Foot-to-foot PWV [m/s] between the case's ``pwv_probes``, or None.
 
-    The path length is that of :func:`hemo_ros.solver.vitals.pwv_pair` (the extra way from
+    The path length is that of :func:`hemo_ros.patient.vitals.pwv_pair` (the extra way from
     the inlet to the far probe); the feet are found on the beat re-cut to start in diastole.
     """
     pair = pwv_pair(case)

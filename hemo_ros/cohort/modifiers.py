@@ -16,8 +16,8 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from hemo_ros.blocks.waveforms import PeriodicWaveform
 from hemo_ros.case import Case, Inlet, Outlet, Vessel, Wall, case_from_dict, case_to_dict
-from hemo_ros.solver.models.boundary import PeriodicWaveform
 
 #: Shortest diastole left after a heart-rate or ejection-time change, as a fraction of the
 #: new period: below it the beat would be almost all ejection.
@@ -163,7 +163,7 @@ def heart_rate(case: Case, factor: float, vessels: Sequence[str] = ('*',)) -> Ca
     """Heart rate x ``factor``: period / factor, the ejection kept, diastole shortened.
 
     With a heart: its period / factor, the activation times x sqrt(1 / factor) (the rule
-    of :class:`~hemo_ros.solver.circulation.activation.TwoHill`).
+    of :class:`~hemo_ros.blocks.activation.TwoHill`).
     """
     circ = case.circulation
     if circ is not None:

@@ -16,9 +16,9 @@ import numpy as np
 from hemo_ros.cohort.design import Design, Subject
 from hemo_ros.cohort.indices import subject_indices
 from hemo_ros.cohort.waveforms import read_row, write_waveforms
-from hemo_ros.solver.model import build_model
-from hemo_ros.solver.runner import PeriodicResult, run_periodic
-from hemo_ros.solver.simulation import SolverDivergence
+from hemo_ros.numerics.newton import SolverDivergence
+from hemo_ros.patient.model import build_model
+from hemo_ros.patient.runner import PeriodicResult, run_periodic
 
 #: Status values of subjects.csv.
 STATUSES = ('ok', 'invalid', 'diverged', 'not_periodic', 'error')

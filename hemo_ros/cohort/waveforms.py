@@ -22,7 +22,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from hemo_ros.solver.runner import CycleRecord
+from hemo_ros.patient.runner import CycleRecord
 
 UNITS = {'p': 'Pa', 'q': 'm^3/s', 'A': 'm^2', 'strain': '1', 'sigma_tt': 'Pa',
          'sigma_rr': 'Pa'}

@@ -45,7 +45,7 @@ CHAMBERS = {
     'RA': (4932281.0, 7999343.0, 4.0e-6, 89.0e-6, 'right', ATRIUM),
     'RV': (5406837.0, 65719659.0, 5.431634509432495e-05, 119.0e-6, 'right', VENTRICLE),
 }
-#: Arterial walls: Hayashi's exponential pressure-diameter law (hemo_ros.solver.models.wall.
+#: Arterial walls: Hayashi's exponential pressure-diameter law (hemo_ros.laws.wall.
 #: ExponentialTubeLaw) with the benchmark's E, h and reference pressure, so each vessel has the
 #: benchmark's stiffness at 10 kPa and stiffens with pressure as arteries do (wave speed ~
 #: sqrt(p)); the benchmark's linear law changes the wave speed by a few per cent only.
@@ -134,8 +134,8 @@ def settled_start(d: dict[str, Any], source: Path) -> dict[str, Any]:
     changes by what the arteries hold above or below ``P_ARTERIAL``.
     """
     from hemo_ros.case import case_from_dict
-    from hemo_ros.solver.model import build_model
-    from hemo_ros.solver.runner import run_periodic
+    from hemo_ros.patient.model import build_model
+    from hemo_ros.patient.runner import run_periodic
     model = build_model(case_from_dict(d, source=str(source), base_dir=source.parent))
     run_periodic(model, cycles=60)
     circuit, x = model.circuit, model.x

@@ -288,7 +288,7 @@ def svoned_case_dict(path: str | Path, stenoses: Optional[list] = None) -> dict[
     """The SI case-file mapping of an svOneDSolver deck; see :func:`import_svoned`.
 
     With a list ``stenoses``, STENOSIS segments are accepted and their losses appended to it
-    as scenario actions (:mod:`hemo_ros.solver.scenario`).
+    as scenario actions (:mod:`hemo_ros.patient.scenario`).
     """
     deck = _parse(Path(path))
     if not deck.cards['SOLVEROPTIONS']:

@@ -3,7 +3,7 @@
 A publisher sends these bytes as they are (``Publisher.publish`` accepts serialised data) and
 the MCAP log stores the same bytes, so one encoding serves both. The output is byte for byte
 what ``rclpy.serialization.serialize_message`` gives for the same message (checked in
-``test/test_cdr.py``), at a fraction of its cost: the fixed part of each message (layout,
+``test/io/test_cdr.py``), at a fraction of its cost: the fixed part of each message (layout,
 string lengths, padding) is computed once per shape and cached, so a message is one prefix
 and one ``tobytes`` of the values.
 

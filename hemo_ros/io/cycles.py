@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 
 if TYPE_CHECKING:
-    from hemo_ros.solver.axisym.case import AxisymCycle
+    from hemo_ros.axisym.case import AxisymCycle
 
 
 def atomic_savetxt(path: Path, data: np.ndarray, cols: Sequence[str]) -> None:
@@ -50,7 +50,7 @@ def save_cycle(path: Path | str, cycle: AxisymCycle) -> None:
 def load_cycle(path: Path | str) -> AxisymCycle:
     """Read a cycle written by :func:`save_cycle`."""
     # Local import: a 1D run does not need the axisymmetric package (~20 ms more to import).
-    from hemo_ros.solver.axisym.case import AxisymCycle
+    from hemo_ros.axisym.case import AxisymCycle
     with np.load(path) as f:
         d = {k: f[k] for k in f.files}
     d['probe_names'] = tuple(str(n) for n in d['probe_names'])

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from hemo_ros.solver.simulation import MAX_INLET_FLOW
+from hemo_ros.oned.simulation import MAX_INLET_FLOW
 
 # Physical plausibility limits for streamed or uploaded inlet flow. A resting adult's peak
 # ascending-aortic flow is about 5e-4 m^3/s and the cardiac period about 0.6-1.2 s (e.g. the

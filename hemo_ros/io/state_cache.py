@@ -4,7 +4,7 @@ Files live in ``$HEMO_ROS_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/hemo_ros/pe
 ``~/.cache/hemo_ros/periodic``: the user's cache, never the package directory, so a read-only
 install works. One file per key, ``<key>.pickle``: the model's ``save_state()`` and how it
 was reached. The key hashes the whole case (every value, inlet tables inlined, not the file
-path), the time step, the start-up scales and the source of the solver and case packages, so a
+path), the time step, the start-up scales and the solver's and case package's sources, so a
 changed case, dt, scale or solver never finds an old state. The files are pickles written by
 hemo_ros for the same user; one that does not load is ignored and written again. Where the
 directory cannot be written, nothing is cached and the caller settles every time.
@@ -43,7 +43,8 @@ def code_version() -> str:
         h.update(metadata.version('hemo_ros').encode())
     except metadata.PackageNotFoundError:   # a source tree on PYTHONPATH: the sources decide
         pass
-    for path in sorted((*_PACKAGE.glob('solver/**/*.py'), *_PACKAGE.glob('case/*.py'))):
+    rooms = ('numerics', 'laws', 'blocks', 'oned', 'axisym', 'patient', 'case')
+    for path in sorted(p for room in rooms for p in _PACKAGE.glob(f'{room}/**/*.py')):
         h.update(path.relative_to(_PACKAGE).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()

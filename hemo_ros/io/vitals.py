@@ -1,8 +1,8 @@
 """The per-beat vitals CSV of ``hemo-sim run --vitals`` (no ROS needed).
 
-One row per beat, columns :func:`~hemo_ros.solver.vitals.vitals_columns`: ``beat, t_start,
+One row per beat, columns :func:`~hemo_ros.patient.vitals.vitals_columns`: ``beat, t_start,
 t_end, heart_rate, stroke_volume, cardiac_output``, with a heart the columns of
-:data:`~hemo_ros.solver.vitals.HEART_COLUMNS`, then ``<probe>/systolic,
+:data:`~hemo_ros.patient.vitals.HEART_COLUMNS`, then ``<probe>/systolic,
 <probe>/diastolic, <probe>/mean`` per probe, SI units (s, Hz, m^3, m^3/s, Pa).
 """
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 
 from hemo_ros.io.cycles import atomic_savetxt
-from hemo_ros.solver.vitals import BeatVitals, vitals_columns
+from hemo_ros.patient.vitals import BeatVitals, vitals_columns
 from hemo_ros.units import MMHG
 
 

@@ -1,6 +1,6 @@
 """A minimal Foxglove WebSocket client: what the Foxglove app receives from ``foxglove_port``.
 
-Used by the tests and by ``python -m hemo_ros.ros.foxglove_view`` to look at a node's live
+Used by the tests and by ``python -m bench.foxglove_view`` to look at a node's live
 Foxglove stream without the app. It speaks the Foxglove WebSocket protocol
 (https://github.com/foxglove/ws-protocol): the server sends ``serverInfo`` and ``advertise``
 (JSON text frames); the client sends ``subscribe`` with its own subscription ids; messages

@@ -1,6 +1,6 @@
 """hemo_node: the live virtual patient.
 
-Steps the :class:`~hemo_ros.solver.model.Model` of the case (``build_model``: the 1D network,
+Steps the :class:`~hemo_ros.patient.model.Model` of the case (``build_model``: the 1D network,
 or the coupled model for a case with axisymmetric vessels) in its own thread
 (:class:`~hemo_ros.ros.runner.SolverRunner`), publishes every segment's nodal pressure and flow,
 stamped probe pressures, a latched ``network`` description and ``/diagnostics``, takes inlet
@@ -50,6 +50,7 @@ from hemo_ros.io.mcap_log import McapLogger
 from hemo_ros.io.messages import check_flow_sample, parse_waveform
 from hemo_ros.io.paths import output_problem
 from hemo_ros.io.state_cache import state_key
+from hemo_ros.patient.vitals import pwv_pair
 from hemo_ros.ros.messages import diagnostic_array, message_definition
 from hemo_ros.ros.monitor_topics import MonitorTopics, respiration_rate
 from hemo_ros.ros.parameters import PARAMETERS, SCALES, check_value, declare
@@ -69,7 +70,6 @@ from hemo_ros.ros.topics import (
     topic_token,
 )
 from hemo_ros.ros.vitals_topics import VitalsTopics
-from hemo_ros.solver.vitals import pwv_pair
 
 __all__ = ['HemoNode', 'main', 'resolve_case', 'topic_token']
 
@@ -170,8 +170,8 @@ class HemoNode(Node):
 
     def _build_simulation(self) -> None:
         from hemo_ros.case import load_case
-        from hemo_ros.solver.model import build_model
-        from hemo_ros.solver.simulation import SolverDivergence
+        from hemo_ros.numerics.newton import SolverDivergence
+        from hemo_ros.patient.model import build_model
         self.case_path = resolve_case(self._p('case'))
         case = self._case = load_case(self.case_path)
         self._divergence_error = SolverDivergence
@@ -369,7 +369,7 @@ class HemoNode(Node):
 
     def _go_live(self, report: SettleReport) -> None:
         """Settled (settling thread): stamps from now, vitals from this beat, start pacing."""
-        from hemo_ros.solver.vitals import BeatMonitor
+        from hemo_ros.patient.vitals import BeatMonitor
         if self.realtime:
             self._epoch_ns = time.time_ns() - round(report.live_since_sim_time * 1e9
                                                     / self._p('rate_factor'))

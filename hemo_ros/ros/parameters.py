@@ -7,10 +7,10 @@ Every parameter of the node is a row of :data:`PARAMETERS`. The same row gives
   ``rcl_interfaces/srv/DescribeParameters``;
 * the check applied at start-up and on every set (:func:`check_value`): the range, any rule
   the range cannot express, and for the live scales the solver's own rule
-  (:func:`~hemo_ros.solver.simulation.require_positive`), so a value the solver would refuse
+  (:func:`~hemo_ros.oned.simulation.require_positive`), so a value the solver would refuse
   is refused before it is accepted;
 * the refusal messages of the parameter table of ``docs/node.md`` (checked by
-  ``test/test_node_parameters.py``).
+  ``test/ros/test_parameters.py``).
 """
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from typing import Any, Callable, Optional
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from hemo_ros.io.messages import MAX_INLET_FLOW
-from hemo_ros.solver.simulation import require_positive
+from hemo_ros.oned.simulation import require_positive
 
 
 @dataclass(frozen=True)

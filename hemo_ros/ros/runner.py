@@ -1,6 +1,6 @@
 """The solver thread of hemo_node: paces a Model, applies inputs, survives divergence.
 
-:class:`SolverRunner` owns the :class:`~hemo_ros.solver.model.Model` and is the only
+:class:`SolverRunner` owns the :class:`~hemo_ros.patient.model.Model` and is the only
 code that touches it once started. Other threads (the ROS executor) hand it commands through
 thread-safe methods; every ``publish_every`` steps it builds a :class:`Frame` and calls the
 ``publish`` callback *from the solver thread*. Publishing there (rather than handing frames to

@@ -2,11 +2,12 @@
 
 A scenario file (``scenario`` parameter, checked against the case before the node starts)
 and live actions (``scenario/action``, ``std_msgs/String``: one action as JSON or YAML, e.g.
-``{"resistance": 2.0}``) are played by one :class:`~hemo_ros.solver.scenario_player.ScenarioPlayer`
-in the solver thread, before every step. A bad action is rejected in the executor thread
-with its reason logged and counted; the simulation carries on. A message is data only: at most
-``MAX_ACTION_BYTES``, JSON or YAML without aliases, nested at most ``MAX_YAML_DEPTH`` deep,
-an ``inlet_waveform`` as an inline table (the node never opens a file for a topic).
+``{"resistance": 2.0}``) are played by one
+:class:`~hemo_ros.patient.scenario_player.ScenarioPlayer` in the solver thread, before every
+step. A bad action is rejected in the executor thread with its reason logged and counted;
+the simulation carries on. A message is data only: at most ``MAX_ACTION_BYTES``, JSON or
+YAML without aliases, nested at most ``MAX_YAML_DEPTH`` deep, an ``inlet_waveform`` as an
+inline table (the node never opens a file for a topic).
 Every message the executor takes is accepted, rejected or, with ``MAX_PENDING`` accepted
 actions still waiting for the solver thread, dropped, and counted in ``/diagnostics``; the
 subscription holds ``SUBSCRIPTION_DEPTH`` messages (a publisher that sends faster than that
@@ -21,18 +22,18 @@ from typing import Any, Callable, Optional
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from hemo_ros.ros import qos
-from hemo_ros.ros.parameters import declare
-from hemo_ros.ros.runner import SolverRunner
-from hemo_ros.ros.topics import ACTION
-from hemo_ros.solver.scenario import (
+from hemo_ros.patient.scenario import (
     MAX_ACTION_BYTES,
     Scenario,
     describe,
     load_scenario,
     parse_live_action,
 )
-from hemo_ros.solver.scenario_player import ScenarioPlayer
+from hemo_ros.patient.scenario_player import ScenarioPlayer
+from hemo_ros.ros import qos
+from hemo_ros.ros.parameters import declare
+from hemo_ros.ros.runner import SolverRunner
+from hemo_ros.ros.topics import ACTION
 
 TOPIC = ACTION.name
 MAX_MESSAGE_BYTES = MAX_ACTION_BYTES + 64   # serialized: the string and its CDR header

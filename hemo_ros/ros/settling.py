@@ -3,7 +3,7 @@
 A model started from rest needs several beats before its pressures repeat (the default case's
 first beat peaks at 147 mmHg, the settled one at 129 mmHg). :class:`Settler` runs it beat after
 beat, as fast as it computes, until the cycle-to-cycle change is below the case's
-``solver.periodic_tol`` (:func:`~hemo_ros.solver.runner.run_periodic`, the model's own dt),
+``solver.periodic_tol`` (:func:`~hemo_ros.patient.runner.run_periodic`, the model's own dt),
 then calls ``on_live`` with the model at the start of a beat. It runs in its own thread so
 the node is discoverable and reports progress on ``/diagnostics`` meanwhile. A settled state
 is cached (:mod:`hemo_ros.io.state_cache`, keyed by the case, dt and start-up scales): the
@@ -17,7 +17,7 @@ import time
 from typing import Any, Callable, Optional
 
 from hemo_ros.io import state_cache
-from hemo_ros.solver.runner import run_periodic
+from hemo_ros.patient.runner import run_periodic
 
 
 class _Stopped(Exception):

@@ -15,10 +15,10 @@ import re
 from typing import Any, Iterable, Optional
 
 from hemo_ros.io.messages import FLOW_TOPIC, WAVEFORM_TOPIC
+from hemo_ros.patient.vitals import HEART_COLUMNS, PRESSURE_KINDS
 from hemo_ros.ros import qos
 from hemo_ros.ros.messages import message_class
 from hemo_ros.ros.sink import Channel
-from hemo_ros.solver.vitals import HEART_COLUMNS, PRESSURE_KINDS
 
 ARRAY = 'std_msgs/msg/Float64MultiArray'
 FLUID = 'sensor_msgs/msg/FluidPressure'

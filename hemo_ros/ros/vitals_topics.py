@@ -13,10 +13,10 @@ Topics (rows of :mod:`hemo_ros.ros.topics`; relative names; SI units; reliable Q
     vitals/{ejection_fraction, end_diastolic_volume, end_systolic_volume,
             central_venous_pressure, mean_pulmonary_artery_pressure, blood_volume}
                                    std_msgs/Float64 [-, m^3, m^3, Pa, Pa, m^3], a case with a
-                                   heart only (:data:`~hemo_ros.solver.vitals.HEART_COLUMNS`;
+                                   heart only (:data:`~hemo_ros.patient.vitals.HEART_COLUMNS`;
                                    stroke volume and output then from the aortic valve)
 
-The values come from :class:`~hemo_ros.solver.vitals.BeatMonitor`, fed by the solver thread
+The values come from :class:`~hemo_ros.patient.vitals.BeatMonitor`, fed by the solver thread
 at every time step (not only the published samples), and are published with the next frame.
 """
 from __future__ import annotations
@@ -25,9 +25,9 @@ from typing import Any, Callable, Sequence
 
 from hemo_ros.case import Case
 from hemo_ros.io import cdr
+from hemo_ros.patient.vitals import HEART_COLUMNS, PRESSURE_KINDS, BeatVitals, pwv_pair
 from hemo_ros.ros.sink import Channel, Sink
 from hemo_ros.ros.topics import BY_NAME, ROWS, TopicSet
-from hemo_ros.solver.vitals import HEART_COLUMNS, PRESSURE_KINDS, BeatVitals, pwv_pair
 
 PWV = 'pulse_wave_velocity'
 #: The rows of the per-beat scalars: ``vitals/<key>``, listed under ``vitals`` in ``network``.

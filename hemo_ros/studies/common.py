@@ -28,9 +28,9 @@ from typing import Callable, Optional
 import numpy as np
 
 from hemo_ros.case import Case, Probe
-from hemo_ros.solver.model import build_model
-from hemo_ros.solver.runner import run_periodic
-from hemo_ros.solver.simulation import SolverDivergence
+from hemo_ros.numerics.newton import SolverDivergence
+from hemo_ros.patient.model import build_model
+from hemo_ros.patient.runner import run_periodic
 from hemo_ros.units import ML, MMHG
 
 MJ = 1.0e-3               # J per mJ

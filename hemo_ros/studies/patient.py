@@ -2,7 +2,7 @@
 
 :class:`SettledPatient` runs a case with a heart to its periodic state once, then plays any
 number of scenarios from that same state (each starting at scenario time 0 there), returning
-the per-beat vitals of :class:`~hemo_ros.solver.vitals.BeatMonitor`. The resting ranges of
+the per-beat vitals of :class:`~hemo_ros.patient.vitals.BeatMonitor`. The resting ranges of
 :data:`RESTING` are those an adult at rest is expected within; ``docs/validation.md`` gives
 the source of each (``bench/validate_patient.py`` writes that table).
 """
@@ -12,11 +12,11 @@ from pathlib import Path
 from typing import Any
 
 from hemo_ros.case import load_case
-from hemo_ros.solver.model import build_model
-from hemo_ros.solver.runner import run_periodic
-from hemo_ros.solver.scenario import scenario_from_dict
-from hemo_ros.solver.scenario_player import ScenarioPlayer
-from hemo_ros.solver.vitals import BeatMonitor, BeatVitals
+from hemo_ros.patient.model import build_model
+from hemo_ros.patient.runner import run_periodic
+from hemo_ros.patient.scenario import scenario_from_dict
+from hemo_ros.patient.scenario_player import ScenarioPlayer
+from hemo_ros.patient.vitals import BeatMonitor, BeatVitals
 from hemo_ros.units import MMHG
 
 ML, L_MIN = 1e-6, 1e-3 / 60.0

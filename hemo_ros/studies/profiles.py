@@ -1,7 +1,7 @@
 """Velocity-profile study: flat (boundary layer), parabolic (gamma 2), polynomial gamma 9.
 
 The 1D model's a priori profile fixes the momentum-flux coefficient delta and the friction
-K_R (:mod:`hemo_ros.solver.profiles`): flat delta = 1 with a Stokes layer of thickness
+K_R (:mod:`hemo_ros.laws.profiles`): flat delta = 1 with a Stokes layer of thickness
 sqrt(nu T / 2 pi) (Olufsen et al. 2000); parabolic delta = 4/3, K_R = 8 pi nu; gamma 9
 delta = 1.1, K_R = 22 pi nu (Alastruey et al. 2011, fitted to in-vivo data). Every vessel
 of the case gets the same profile. The baseline is the case's own profile: the variant it

@@ -19,9 +19,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from hemo_ros.axisym.case import run_case_axisymmetric
 from hemo_ros.case import Case, Profile, Vessel
-from hemo_ros.solver.axisym.case import run_case_axisymmetric
-from hemo_ros.solver.profiles import profile_coefficients
+from hemo_ros.laws.profiles import profile_coefficients
 from hemo_ros.units import MMHG
 from hemo_ros.validation import WaveformError, periodic_resample, rms_errors
 
@@ -102,8 +102,8 @@ def _single_vessel(case: Case, vessel_name: Optional[str]) -> Vessel:
 def run_1d_profile(case: Case, vessel: Vessel, profile: Profile, probe: str, tol: float,
                    max_cycles: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Last periodic beat of the 1D model with ``profile`` on ``vessel``: t and p, q, wss."""
-    from hemo_ros.solver.model import build_model
-    from hemo_ros.solver.runner import run_periodic
+    from hemo_ros.patient.model import build_model
+    from hemo_ros.patient.runner import run_periodic
     vessels = tuple(dataclasses.replace(v, profile=profile, model='1d') if v.name == vessel.name
                     else v
                     for v in case.vessels)

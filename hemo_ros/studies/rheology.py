@@ -4,9 +4,9 @@ Variants: the case's Newtonian blood (baseline), a Newtonian blood at the Cho & 
 high-shear viscosity 3.45 mPa s (the asymptote of the shear-thinning laws, so that the
 effect of shear thinning can be told from that of a different high-shear viscosity), and the
 Carreau, Carreau-Yasuda, power-law, Casson and Cross laws with the default parameters of
-:mod:`hemo_ros.solver.models.blood` (Cho & Kensey 1991). In the 1D model the viscosity is
+:mod:`hemo_ros.laws.blood` (Cho & Kensey 1991). In the 1D model the viscosity is
 taken at the wall shear rate of the assumed velocity profile (the effective friction of
-:mod:`hemo_ros.solver.profiles`), an approximation that ignores the radial viscosity
+:mod:`hemo_ros.laws.profiles`), an approximation that ignores the radial viscosity
 variation.
 
 Diastole: the thesis finds the non-Newtonian differences in diastole, when the flow and the
@@ -22,7 +22,7 @@ from dataclasses import replace
 import numpy as np
 
 from hemo_ros.case import Blood, Case
-from hemo_ros.solver.models.blood import MU_INF_CHO_KENSEY, blood_from_case
+from hemo_ros.laws.blood import MU_INF_CHO_KENSEY, blood_from_case
 from hemo_ros.studies.common import FULL_BEAT, StudyPlan, Variant, Window
 
 DIASTOLE = Window('diastole', 0.6, 1.0)

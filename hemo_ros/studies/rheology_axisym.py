@@ -3,8 +3,8 @@
 The variants are those of :mod:`.rheology` (Newtonian at the case viscosity as baseline,
 Newtonian at the Cho & Kensey (1991) high-shear viscosity 3.45 mPa s, and the Carreau,
 Carreau-Yasuda, power-law, Casson and Cross laws with the defaults of
-:mod:`hemo_ros.solver.models.blood`), run with one vessel of the case in the axisymmetric
-model (:class:`hemo_ros.solver.coupled.CoupledSimulation`). There the viscosity follows the local
+:mod:`hemo_ros.laws.blood`), run with one vessel of the case in the axisymmetric
+model (:class:`hemo_ros.axisym.coupled.CoupledSimulation`). There the viscosity follows the local
 shear rate gamma_dot = |du/dr| of the computed profile at every quadrature point, inside the
 Newton iteration; the 1D vessels of a network keep the 1D model's effective friction (the
 viscosity at the assumed profile's wall shear rate). The axisymmetric vessel is the only
@@ -42,13 +42,13 @@ from typing import Any, Optional
 
 import numpy as np
 
+from hemo_ros.axisym import AxisymmetricDivergence
+from hemo_ros.axisym.coupled import CoupledSimulation
 from hemo_ros.case import Case
 from hemo_ros.io.cycles import atomic_savetxt
-from hemo_ros.solver.axisym import AxisymmetricDivergence
-from hemo_ros.solver.coupled import CoupledSimulation
-from hemo_ros.solver.model import build_model
-from hemo_ros.solver.runner import CycleRecord, align_step_to_period, cycle_change
-from hemo_ros.solver.simulation import SolverDivergence
+from hemo_ros.numerics.newton import SolverDivergence
+from hemo_ros.patient.model import build_model
+from hemo_ros.patient.runner import CycleRecord, align_step_to_period, cycle_change
 from hemo_ros.studies import rheology
 from hemo_ros.studies.common import (
     StudyPlan,
@@ -166,7 +166,7 @@ def run_periodic_wss(sim: CoupledSimulation, cycles: Optional[int] = None
                      ) -> tuple[VariantRun, float]:
     """Run beat by beat until periodic (case tolerance) or ``cycles`` beats; record WSS too.
 
-    The periodicity test is the 1D runner's :func:`~hemo_ros.solver.runner.cycle_change`
+    The periodicity test is the 1D runner's :func:`~hemo_ros.patient.runner.cycle_change`
     on p and q. Returns the last beat as a :class:`VariantRun` (values p [Pa], q [m^3/s],
     A [m^2], wss [Pa]; unnamed) and the mean Newton iterations per step.
     """

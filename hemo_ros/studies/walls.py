@@ -1,7 +1,7 @@
 """Wall study: linear elastic vs Kelvin-Voigt vs standard linear solid vs two-layer wall.
 
 Each vessel's viscoelastic walls are built from its own linear elastic wall by
-:func:`hemo_ros.solver.models.wall_presets.viscoelastic_variant`: loss angle 15 degrees at
+:func:`hemo_ros.laws.wall_presets.viscoelastic_variant`: loss angle 15 degrees at
 the heart rate omega = 2 pi / T (Avolio 1980, Med. Biol. Eng. Comput. 18:709-718);
 Kelvin-Voigt phi = E tan(15 deg) / omega; SLS relaxation times whose loss tangent peaks at
 omega; two layers with the media : adventitia thickness 2 : 1 and moduli 8 : 5 of Holzapfel,
@@ -19,7 +19,7 @@ from dataclasses import replace
 import math
 
 from hemo_ros.case import Case, Vessel, Wall
-from hemo_ros.solver.models.wall_presets import (
+from hemo_ros.laws.wall_presets import (
     dynamic_stiffness,
     elastic_stiffness,
     viscoelastic_variant,
