@@ -32,7 +32,7 @@ from hemo_ros.laws import registry
 
 MODULE = '_step_aot'
 HERE = Path(__file__).resolve().parent
-SOURCES = (HERE / 'kernels.py', HERE / 'circulation' / 'kernels.py')
+SOURCES = (HERE / 'kernels.py', HERE.parent / 'blocks' / 'kernels.py')
 # entry point -> names of the parameters that change from call to call (checked at every
 # call); the others (records built once) are checked again only when another object is passed
 ENTRY_POINTS = {
