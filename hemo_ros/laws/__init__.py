@@ -1,4 +1,4 @@
-"""Pluggable constitutive and boundary models (wall, blood, outlet boundary conditions).
+"""Constitutive laws: tube laws of the wall, blood (viscosity) laws, velocity profiles.
 
 Each model is a small class that takes and returns arrays; a case file's ``type:`` key selects
 the class through a plain dict in the model's module. Models never log or read files.
