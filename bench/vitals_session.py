@@ -1,12 +1,12 @@
 """A device-testing session on hemo_node, recorded: the figure docs/vitals_session.png.
 
 What a bench test of a patient monitor does with the virtual patient: start ``hemo_node`` for
-bed 1 (``/bed1``, default case) with an MCAP log; a stand-in "device under test" (this
-script) listens to the per-beat vitals as a monitor would; the operator changes the patient
-through the live parameters: vasoconstriction (``resistance_scale`` 2.0), then tachycardia
-(``heart_rate_scale`` 1.5), then a weaker heart (``flow_scale`` 0.6). Afterwards
-``hemo-sim export`` turns the log into CSV tables and ``vitals.png``, copied to
-``docs/vitals_session.png``.
+bed 1 (``/bed1``, ``config/cases/default.yaml``: a prescribed inflow) with an MCAP log; a
+stand-in "device under test" (this script) listens to the per-beat vitals as a monitor
+would; the operator changes the patient through the live parameters: vasoconstriction
+(``resistance_scale`` 2.0), then tachycardia (``heart_rate_scale`` 1.5), then a weaker
+heart (``flow_scale`` 0.6). Afterwards ``hemo-sim export`` turns the log into CSV tables
+and ``vitals.png``, copied to ``docs/vitals_session.png``.
 
 To be quick the node runs as fast as it computes (``realtime:=false``, about 10x real time
 here) and the operator acts on ``/clock``; a real session runs in real time with the same
@@ -41,6 +41,7 @@ from ros_helpers import Listener, NodeProcess, diagnostics_values  # noqa: E402
 # (simulated s after going live, parameter, value): the operator's actions
 ACTIONS = ((10.0, 'resistance_scale', 2.0), (25.0, 'heart_rate_scale', 1.5),
            (40.0, 'flow_scale', 0.6))
+CASE = REPO / 'config' / 'cases' / 'default.yaml'   # a prescribed inflow: flow_scale acts
 DURATION = 55.0                       # simulated s after going live
 
 
@@ -80,7 +81,8 @@ def run_session(mcap: Path, log: Path) -> None:
         listener.subscribe(f'/bed1/vitals/{k}', Float64, qos.reliable_qos(100))
     listener.subscribe('/diagnostics', DiagnosticArray, qos.reliable_qos(100))
     listener.subscribe('/clock', Clock, qos.reliable_qos(1000))
-    node = NodeProcess({'realtime': False, 'max_sim_time': DURATION, 'mcap_path': str(mcap),
+    node = NodeProcess({'case': str(CASE), 'realtime': False, 'max_sim_time': DURATION,
+                        'mcap_path': str(mcap),
                         'start_delay_s': 3.0}, log,
                        extra_args=['--ros-args', '-r', '__ns:=/bed1'])
     try:

@@ -20,8 +20,7 @@ from sensor_msgs.msg import FluidPressure  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, String  # noqa: E402
 
 from hemo_ros.case import load_case  # noqa: E402
-from hemo_ros.ros import messages  # noqa: E402
-from hemo_ros.ros import qos  # noqa: E402
+from hemo_ros.ros import messages, qos  # noqa: E402
 from hemo_ros.solver.simulation import Simulation  # noqa: E402
 
 from ros_helpers import (  # noqa: E402
@@ -315,28 +314,31 @@ def test_hostile_scenario_actions_are_rejected_counted_and_publishing_goes_on(
 
 
 def test_a_flood_of_actions_is_each_applied_or_counted_as_dropped(listener, case_path, tmp_path):
-    """1000 valid actions at 200/s (issue 26: at 1000/s about half vanished uncounted)."""
+    """1000 valid actions at 500/s: each received, and applied, rejected or counted dropped.
+
+    Issue 26: at 1000/s about half vanished uncounted in the middleware. The node now takes
+    every message from the subscription in batches (bench/bench_actions.py: 60 000 at
+    1000/s, all received and applied, real-time factor 1.000).
+    """
     listener.subscribe('probes/mid/pressure', FluidPressure, qos.sensor_qos(100))
     listener.subscribe('/diagnostics', DiagnosticArray, qos.reliable_qos())
-    pub = listener.node.create_publisher(String, 'scenario/action', qos.reliable_qos(1000))
-    n = 1000
+    pub = listener.node.create_publisher(String, 'scenario/action', qos.reliable_qos(2000))
+    n, rate = 1000, 500.0
     with NodeProcess({'case': str(case_path), 'dt': DT}, tmp_path / 'node.log'):
         listener.wait_for(lambda: pub.get_subscription_count() > 0, 30, 'node subscription')
         t0 = time.monotonic()
         for k in range(n):
-            pub.publish(String(data='{"resistance": 1.01}'))
-            while time.monotonic() < t0 + 5e-3 * (k + 1):
-                pass
+            pub.publish(String(data=('{"resistance": 1.01}', '{"resistance": 1.0}')[k % 2]))
+            time.sleep(max(0.0, t0 + (k + 1) / rate - time.monotonic()))
 
         def counted():
             d = _diag(listener)
-            return d and int(d['scenario_actions_accepted']) \
-                + int(d['dropped_scenario_action']) == n
-        listener.wait_for(counted, 20, lambda: f'all {n} actions accepted or counted as '
-                          f'dropped: {_diag(listener)}')
-        d = _diag(listener)
-        listener.wait_for(lambda: int(_diag(listener)['scenario_actions_applied'])
-                          >= int(d['scenario_actions_accepted']), 20, 'accepted ones applied')
+            return d and int(d['scenario_actions_received']) == n == sum(
+                int(d[k]) for k in ('scenario_actions_applied', 'rejected_scenario_action',
+                                    'dropped_scenario_action'))
+        listener.wait_for(counted, 20, lambda: f'all {n} actions received and each applied, '
+                          f'rejected or dropped: {_diag(listener)}')
+        assert int(_diag(listener)['rejected_scenario_action']) == 0
         m = len(listener.messages('probes/mid/pressure'))
         listener.wait_for(lambda: len(listener.messages('probes/mid/pressure')) > m + 20, 10,
                           'publishing to go on')

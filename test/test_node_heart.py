@@ -47,6 +47,7 @@ def test_adult_node_publishes_heart_blocks_and_vitals(listener, tmp_path):
                                              qos.reliable_qos(10))
         listener.wait_for(lambda: pub.get_subscription_count() > 0, 30, 'the inlet subscriber')
         pub.publish(Float64MultiArray(data=[0.0, 0.3, 0.6, 1.0, 1e-5, 2e-4, 5e-5, 1e-5]))
+        refused = listener.set_parameters('hemo_node', {'flow_scale': 0.6})[0]
         listener.wait_for(lambda: _finished(listener), 240, 'the node to finish')
         out = node.output()
     net = json.loads(listener.messages('/network')[-1][1].data)
@@ -63,6 +64,8 @@ def test_adult_node_publishes_heart_blocks_and_vitals(listener, tmp_path):
     bv = [m.data for _, _, m in data['/vitals/blood_volume']]
     assert ef and 0.3 < ef[-1] < 0.8 and 4.5e-3 < bv[-1] < 5.5e-3
     assert 'inlet/waveform rejected' in out and 'has a heart' in out
+    # flow_scale scales a prescribed inflow: refused, pointing to the heart's own actions
+    assert not refused.successful and 'contractility' in refused.reason
 
 
 def test_adult_node_publishes_the_bedside_monitor_and_exports_wfdb(listener, tmp_path):

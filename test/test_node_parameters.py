@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from hemo_ros.case import load_case
 from hemo_ros.ros.parameters import PARAMETERS, SPECS, check_value
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -58,3 +59,14 @@ def test_docs_table_lists_every_parameter_with_its_refusal_message():
         assert f'| `{spec.name}` |' in table, spec.name
         if spec.reason:
             assert spec.reason in table, spec.name
+
+
+def test_flow_scale_on_a_case_with_a_heart_is_refused_with_what_to_use_instead():
+    heart = load_case(ROOT / 'config' / 'cases' / 'adult_live.yaml')
+    inflow = load_case(ROOT / 'config' / 'cases' / 'default.yaml')
+    reason = check_value('flow_scale', 0.6, heart)
+    assert 'has a heart' in reason and 'contractility' in reason and 'got flow_scale = 0.6' \
+        in reason
+    assert check_value('flow_scale', 1.0, heart) == ''        # the default does nothing
+    assert check_value('flow_scale', 0.6, inflow) == ''
+    assert check_value('resistance_scale', 2.0, heart) == ''

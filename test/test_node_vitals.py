@@ -22,6 +22,7 @@ from hemo_ros.ros import (
 from hemo_ros.solver.model import build_model  # noqa: E402
 from hemo_ros.solver.runner import run_periodic  # noqa: E402
 from hemo_ros.solver.vitals import BeatMonitor  # noqa: E402
+from hemo_ros.units import MMHG  # noqa: E402
 
 from ros_helpers import Listener, NodeProcess, diagnostics_values, read_mcap  # noqa: E402
 
@@ -205,3 +206,33 @@ def test_two_patients_side_by_side(listener, tmp_path):
     sv2 = listener.messages('/bed2/vitals/stroke_volume')[0][1].data
     assert abs(sv1 / sv2 - 1) > 0.1
     assert messages.stamp_ns(sys_[0].header.stamp) > 0
+
+
+def test_implausible_beats_are_withheld_and_reported_while_probes_go_on(listener, tmp_path):
+    """Issue 26: a haemorrhage larger than the inflow drove the live node to -117 mmHg,
+    published as vitals. Now such beats publish no vitals, /diagnostics says WARN with the
+    band's text and counts them, and the stamped probe pressures go on."""
+    listener.subscribe('/diagnostics', DiagnosticArray, qos.reliable_qos(100))
+    scenario, log = tmp_path / 'bleed.yaml', tmp_path / 'bleed.mcap'
+    scenario.write_text('actions:\n  - {at: 1.0, hemorrhage: {vessel: parent, rate: 1.2e-5}}\n')
+    params = {'case': 'default.yaml', 'realtime': False, 'settle': False, 'max_sim_time': 14.0,
+              'scenario': str(scenario), 'mcap_path': str(log)}
+    with NodeProcess(params, tmp_path / 'node.log') as node:
+        listener.wait_for(lambda: _finished(listener), 120, 'the node to finish')
+        out = node.output()
+    status = [m.status[0] for _, m in listener.messages('/diagnostics')
+              if m.status and m.status[0].name == '/hemo_node: solver'][-1]
+    assert status.level == b'\x01', status        # WARN
+    assert 'vitals withheld' in status.message
+    assert "probe 'aorta_mid': arterial pressure" in status.message
+    assert 'outside the plausible -10..350 mmHg' in status.message
+    diag = _diags(listener)[-1]
+    assert int(diag['implausible_beats']) >= 3 and diag['last_beat_implausible'] == 'True'
+    assert 'implausible beat, its vitals withheld' in out
+    data = read_mcap(log)
+    low = min(p for _, p in _beats(data, 'probes/aorta_mid/diastolic'))
+    assert low > -10.0 * MMHG                     # every published beat is in the band
+    raw = _beats(data, 'probes/aorta_mid/pressure')
+    assert min(p for _, p in raw) < -10.0 * MMHG   # ... while the waveform left it
+    last_vitals = max(t for t, _ in _beats(data, 'vitals/heart_rate'))
+    assert raw[-1][0] > last_vitals + 3 * PERIOD * 1e9   # probes published to the end

@@ -181,6 +181,9 @@ class HemoNode(Node):
         if self._p('dt') > 0.0:
             self.sim.dt = float(self._p('dt'))
         for name, kind in SCALES.items():
+            problem = check_value(name, self._p(name), case)
+            if problem:
+                raise ValueError(problem)
             if self._p(name) != 1.0:
                 getattr(self.sim, f'set_{kind}_scale')(float(self._p(name)))
         every = max(1, round(1.0 / (self._p('publish_rate_hz') * self.sim.dt)))
@@ -350,7 +353,11 @@ class HemoNode(Node):
             if name in self._block_v:
                 put(self._block_v[name], partial(cdr.float64, v), t_ns)
         offset = frame.clock - frame.t
+        withheld = self._vitals.implausible
         self._vitals.publish(frame.beats, self._sink, self._stamp_ns, offset)
+        if self._vitals.implausible > withheld:
+            self._runner_log('warn', 'implausible beat, its vitals withheld: '
+                             f'{self._vitals.last_problem}')
         if self._monitor_topics is not None:
             self._monitor_topics.publish(frame.bedside, self._sink,
                                          lambda t: self._stamp_ns(t + offset))
@@ -452,7 +459,7 @@ class HemoNode(Node):
     def _on_set_parameters(self, params: list) -> SetParametersResult:
         """Refuse a set unless every value passes the table's check (and the solver's rule)."""
         for param in params:
-            problem = check_value(param.name, param.value)
+            problem = check_value(param.name, param.value, self._case)
             if problem:
                 return SetParametersResult(successful=False, reason=problem)
         for param in params:
@@ -486,23 +493,32 @@ class HemoNode(Node):
             'inlet_reverts': st.extra.get('reverts', 0), 'rewinds': st.extra.get('rewinds', 0),
             **self._settler.diagnostic_values()}
         values.update(self._scenario.diagnostic_values())
+        values.update(self._vitals.diagnostic_values())
         values['rejected_messages'] += (values['rejected_scenario_action']
                                         + values['dropped_scenario_action'])
         values.update(faults=st.faults, last_fault=st.last_fault or 'none',
                       failed=st.failed or self._settler.failed or 'no')
+        return (*self._status(st, values), values)
+
+    def _status(self, st: Any, values: dict) -> tuple[int, str]:
+        """Level and message of a report: faults, settling, then what changed since the last."""
         level_text = self._fault_status(st)
         if level_text is not None:
-            return (*level_text, values)
+            return level_text
         if not self._settler.report.live:
-            return OK, self._settler.status(), values
-        prev = getattr(self, '_prev_counts', (0, 0, 0))
-        counts = (st.divergences, st.overruns, values['rejected_messages'])
+            return OK, self._settler.status()
+        prev = getattr(self, '_prev_counts', (0, 0, 0, 0))
+        counts = (st.divergences, st.overruns, values['rejected_messages'],
+                  values['implausible_beats'])
         self._prev_counts = counts
         if counts[0] > prev[0] or st.publish_errors:
-            return ERROR, 'solver diverged; restored last good state', values
+            return ERROR, 'solver diverged; restored last good state'
+        if counts[3] > prev[3] or values['last_beat_implausible']:
+            return WARN, ('implausible beat, its vitals withheld: '
+                          f"{values['last_implausible_beat']}")
         if counts[1] > prev[1] or counts[2] > prev[2] or 'timed out' in st.inlet_source:
-            return WARN, 'overruns, rejected input or inlet timeout', values
-        return OK, 'running' if not st.finished else 'finished', values
+            return WARN, 'overruns, rejected input or inlet timeout'
+        return OK, 'running' if not st.finished else 'finished'
 
     def _fault_status(self, st: Any) -> Optional[tuple[int, str]]:
         """ERROR and why, when the solver or settling thread failed, faulted or fell silent."""

@@ -23,6 +23,12 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from hemo_ros.io.messages import MAX_INLET_FLOW
 from hemo_ros.solver.simulation import require_positive
 
+#: Why ``flow_scale`` is refused on a case with a heart (its inflow is the heart's output).
+NO_INFLOW = ('flow_scale scales a prescribed inflow; this case has a heart, whose output '
+             'follows from the circulation. Fix: act on the heart with scenario/action, e.g. '
+             '{"contractility": 0.6} for a weaker heart, or on the blood volume with '
+             '{"hemorrhage": ...} or {"infusion": ...} (docs/scenarios.md)')
+
 
 @dataclass(frozen=True)
 class ParamSpec:
@@ -45,6 +51,9 @@ class ParamSpec:
         Settable while running; otherwise read-only after start.
     solver_rule : callable(name, value), optional
         The solver's own check of the value (raises ValueError).
+    unused_on : callable(case) -> str, optional
+        Why a value other than the default does nothing on this case, and what to use
+        instead ('' when the parameter acts on it).
     """
 
     name: str
@@ -56,6 +65,7 @@ class ParamSpec:
     extra: Optional[Callable[[Any], bool]] = None
     live: bool = False
     solver_rule: Optional[Callable[[str, float], None]] = None
+    unused_on: Optional[Callable[[Any], str]] = None
 
     def descriptor(self) -> ParameterDescriptor:
         """A new descriptor for this parameter (never shared: rclpy stores and mutates it)."""
@@ -133,8 +143,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     _spec('heart_rate_scale', 1.0, 'heart rate x this, from the next beat',
           'heart_rate_scale must be in [0.25, 4]', 0.25, 4.0, live=True,
           solver_rule=require_positive),
-    _spec('flow_scale', 1.0, 'inlet flow x this, from the next beat',
-          'flow_scale must be in [0.1, 5]', 0.1, 5.0, live=True, solver_rule=require_positive),
+    _spec('flow_scale', 1.0, 'inlet flow x this, from the next beat (a case with a '
+          'prescribed inflow)', 'flow_scale must be in [0.1, 5]', 0.1, 5.0, live=True,
+          solver_rule=require_positive, unused_on=lambda case: '' if case.inlets else NO_INFLOW),
     _spec('resistance_scale', 1.0, 'every outlet resistance x this, from the next beat',
           'resistance_scale must be in [0.1, 10]', 0.1, 10.0, live=True,
           solver_rule=require_positive),
@@ -171,11 +182,13 @@ def declare(node: Any, name: str) -> Any:
     return value
 
 
-def check_value(name: str, value: Any) -> str:
+def check_value(name: str, value: Any, case: Optional[Any] = None) -> str:
     """'' if ``value`` is acceptable for parameter ``name``, else the reason it is refused.
 
     Numbers must be finite and in the row's range, pass its extra rule, and pass the
     solver's own rule for the live scales (the same function the model's setter calls).
+    Given the node's ``case``, a value other than the default is also refused where the
+    parameter would do nothing on it (``flow_scale`` on a case with a heart).
     """
     spec = SPECS.get(name)
     if spec is None or not spec.reason:
@@ -189,5 +202,9 @@ def check_value(name: str, value: Any) -> str:
             spec.solver_rule(name, float(value))
         except ValueError as exc:
             return f'{spec.reason}; got {value!r} (solver: {exc})'
+    if case is not None and spec.unused_on is not None and value != spec.default:
+        unused = spec.unused_on(case)
+        if unused:
+            return f'{unused}; got {name} = {value!r}'
     return ''
 

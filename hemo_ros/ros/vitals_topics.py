@@ -18,15 +18,20 @@ Topics (rows of :mod:`hemo_ros.ros.topics`; relative names; SI units; reliable Q
 
 The values come from :class:`~hemo_ros.solver.vitals.BeatMonitor`, fed by the solver thread
 at every time step (not only the published samples), and are published with the next frame.
+A beat outside the plausibility bands (:func:`~hemo_ros.solver.plausibility.beat_problems`,
+docs/case-file.md) publishes none of its vitals: it is counted, and the node reports it on
+``/diagnostics`` (WARN, with the band's text); the stamped probe pressures go on.
 """
 from __future__ import annotations
 
+import threading
 from typing import Any, Callable, Sequence
 
 from hemo_ros.case import Case
 from hemo_ros.io import cdr
 from hemo_ros.ros.sink import Channel, Sink
 from hemo_ros.ros.topics import BY_NAME, ROWS, TopicSet
+from hemo_ros.solver.plausibility import beat_problems
 from hemo_ros.solver.vitals import HEART_COLUMNS, PRESSURE_KINDS, BeatVitals, pwv_pair
 
 PWV = 'pulse_wave_velocity'
@@ -45,6 +50,10 @@ class VitalsTopics:
             kind: topics.each(BY_NAME[f'probes/{{name}}/{kind}']) for kind in PRESSURE_KINDS}
         self.scalars = {row.key[1]: topics.get(row) for row in SCALAR_ROWS
                         if topics.get(row) is not None}
+        self._lock = threading.Lock()
+        self.implausible = 0            # beats withheld so far
+        self.last_problem = ''          # what the last withheld beat had outside its band
+        self.last_beat_implausible = False
 
     def description(self) -> dict:
         """What the ``vitals`` entry of the ``network`` description says beside the topics."""
@@ -65,8 +74,13 @@ class VitalsTopics:
 
     def publish(self, beats: Sequence[BeatVitals], sink: Sink, stamp_ns: Callable[[float], int],
                 clock_offset: float = 0.0) -> None:
-        """Send ``beats`` (oldest first), each stamped ``stamp_ns(t_end + clock_offset)``."""
+        """Send ``beats`` (oldest first), each stamped ``stamp_ns(t_end + clock_offset)``.
+
+        An implausible beat is withheld and counted (:meth:`diagnostic_values`).
+        """
         for v in beats:
+            if not self._plausible(v):
+                continue
             t_ns = stamp_ns(v.t_end + clock_offset)
             values = {'systolic': v.systolic, 'diastolic': v.diastolic, 'mean': v.mean}
             for kind, channels in self.pressure.items():
@@ -77,3 +91,20 @@ class VitalsTopics:
                          else getattr(v, key))
                 if value is not None:
                     sink.send(channel, cdr.float64(float(value)), t_ns)
+
+    def _plausible(self, v: BeatVitals) -> bool:
+        """False, counted, when beat ``v`` has a value outside a plausibility band."""
+        problems = beat_problems(v)
+        with self._lock:
+            self.last_beat_implausible = bool(problems)
+            if problems:
+                self.implausible += 1
+                self.last_problem = '; '.join(problems)
+        return not problems
+
+    def diagnostic_values(self) -> dict[str, Any]:
+        """Counters for ``/diagnostics``: beats withheld and the last one's problem."""
+        with self._lock:
+            return {'implausible_beats': self.implausible,
+                    'last_implausible_beat': self.last_problem or 'none',
+                    'last_beat_implausible': self.last_beat_implausible}
