@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import gc
+import math
 from pathlib import Path
 import sys
 from typing import TYPE_CHECKING, Any, Optional, Sequence
@@ -354,13 +355,30 @@ def cmd_profiles_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_window(args: argparse.Namespace) -> Optional[tuple[float, float]]:
+    """(start, end) [s] of ``--start``/``--end``, None for the whole log; ValueError if bad."""
+    if args.start is None and args.end is None:
+        return None
+    start = 0.0 if args.start is None else args.start
+    end = math.inf if args.end is None else args.end
+    if not (math.isfinite(start) and start >= 0.0 and end > start):
+        raise ValueError(f'--start {start:g} / --end {end:g}: need 0 <= start < end (seconds '
+                         'after the network description, as in the tables)')
+    return start, end
+
+
 def cmd_export(args: argparse.Namespace) -> int:
     """Export an MCAP log (closed or not) to CSV files and PNG plots."""
     from hemo_ros.io.export import export_mcap
     from hemo_ros.io.mcap_recover import read_mcap
     out_dir = Path(args.out_dir or Path(args.mcap).with_suffix(''))
     check_output_dir('--out-dir', out_dir)
+    window = _export_window(args)
+    if window is not None and args.format == 'wfdb':
+        raise ValueError('--start/--end: only with --format csv (a WFDB record is the whole log)')
     found = read_mcap(args.mcap)
+    print(f'hemo-sim export: {len(found.messages)} messages read from {args.mcap}',
+          file=sys.stderr)
     if not found.complete:
         print(f'hemo-sim export: {found.report()}', file=sys.stderr)
     if args.format == 'wfdb':
@@ -370,7 +388,8 @@ def cmd_export(args: argparse.Namespace) -> int:
         return 0
     if args.probe:
         raise ValueError('--probe: only with --format wfdb (the CSV export has every probe)')
-    written = export_mcap(found, out_dir)
+    written = export_mcap(found, out_dir, window,
+                          lambda text: print(f'hemo-sim export: {text}', file=sys.stderr))
     print(f'wrote {len(written)} files to {out_dir}', file=sys.stderr)
     return 0
 
@@ -510,6 +529,11 @@ def build_parser() -> argparse.ArgumentParser:
                           'peaks in .atr)')
     exp.add_argument('--probe', action='append', default=[], metavar='NAME',
                      help='wfdb: add the pressure of probe NAME as NAME/p [mmHg] (repeatable)')
+    exp.add_argument('--start', type=float, default=None, metavar='S',
+                     help='csv: export only from S seconds on (the tables\' time: since the '
+                          'network description); default: the start')
+    exp.add_argument('--end', type=float, default=None, metavar='S',
+                     help='csv: export only up to S seconds; default: the end')
     exp.set_defaults(func=cmd_export)
     rec = sub.add_parser('recover', help='rewrite an unclosed or truncated MCAP as a complete, '
                          'indexed file')

@@ -84,6 +84,62 @@ def test_export_writes_csv_equal_to_the_log_and_png_plots(tmp_path):
         assert (tmp_path / 'out' / png).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
+def test_export_of_a_time_window_keeps_only_its_rows_and_reports_progress(tmp_path,
+                                                                         monkeypatch):
+    from hemo_ros.io import export
+    arrays, _ = _recording(tmp_path / 'rec.mcap')
+    monkeypatch.setattr(export, 'PROGRESS_EVERY', 10)
+    lines = []
+    export_mcap(tmp_path / 'rec.mcap', tmp_path / 'out', window=(0.21, 0.51),
+                progress=lines.append)
+    with open(tmp_path / 'out' / 'probes__m__pressure.csv') as f:
+        table = np.array(list(csv.reader(f))[1:], dtype=float)
+    np.testing.assert_allclose(table[:, 0], np.arange(11, 26) * PERIOD_NS * 1e-9, atol=1e-12)
+    np.testing.assert_allclose(table[:, 1], [a[4] for a in arrays[11:26]], rtol=1e-15)
+    assert lines and lines[0].startswith('decoded 10 of ')
+    assert (tmp_path / 'out' / 'network.json').is_file()     # the description is always kept
+    with pytest.raises(ValueError, match='no messages from 5 to 6 s'):
+        export_mcap(tmp_path / 'rec.mcap', tmp_path / 'none', window=(5.0, 6.0))
+
+
+@pytest.mark.parametrize('window,text', [(['--start', '1', '--end', '0.5'], 'start < end'),
+                                         (['--start', 'nan'], 'start < end')])
+def test_export_refuses_a_bad_window_before_reading(tmp_path, capsys, window, text):
+    from hemo_ros.cli import main
+    _recording(tmp_path / 'rec.mcap')
+    assert main(['export', str(tmp_path / 'rec.mcap'), '--out-dir', str(tmp_path / 'o'),
+                 *window]) == 1
+    assert text in capsys.readouterr().err and not (tmp_path / 'o').exists()
+
+
+def test_cli_export_prints_progress_and_writes_the_window(tmp_path, capsys):
+    from hemo_ros.cli import main
+    _recording(tmp_path / 'rec.mcap')
+    assert main(['export', str(tmp_path / 'rec.mcap'), '--out-dir', str(tmp_path / 'o'),
+                 '--end', '0.1']) == 0
+    err = capsys.readouterr().err
+    assert 'messages read from' in err and 'wrote' in err
+    with open(tmp_path / 'o' / 'segments__a__pressure.csv') as f:
+        assert len(list(csv.reader(f))) == 1 + 6       # t = 0, 0.02, ..., 0.1
+
+
+def test_a_steady_vitals_axis_has_no_offset_and_a_span_of_two_percent():
+    """Issue 26: a steady patient's heart rate read 1e-10+8.78411567 on vitals.png."""
+    from hemo_ros.io.export import _steady_axis
+    from hemo_ros.plotting import plt
+    fig, (steady, varying) = plt.subplots(2, 1)
+    steady.plot([0.0, 1.0, 2.0], [8.78411567, 8.78411567 + 1e-10, 8.78411567 + 2e-10])
+    varying.plot([0.0, 1.0], [60.0, 80.0])
+    for ax in (steady, varying):
+        _steady_axis(ax)
+    fig.canvas.draw()
+    lo, hi = steady.get_ylim()
+    assert hi - lo == pytest.approx(0.02 * 8.78411567, rel=1e-6)
+    assert steady.yaxis.get_major_formatter().get_offset() == ''
+    assert varying.get_ylim()[1] - varying.get_ylim()[0] > 20.0     # real changes: autoscaled
+    plt.close(fig)
+
+
 def test_export_refuses_an_empty_log(tmp_path):
     McapLogger(tmp_path / 'empty.mcap').close()
     with pytest.raises(ValueError, match='no messages'):

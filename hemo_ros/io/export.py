@@ -18,23 +18,33 @@ Files written to ``out_dir``:
 - ``inlet__waveform.csv``: every accepted waveform as rows ``t_log, index, t, q``;
 - ``network.json``: the node's network description;
 - ``probes.png`` (probe pressures in mmHg) and ``segment_<name>.png`` (pressure and flow at the
-  proximal, middle and distal node of each segment);
+  proximal, middle and distal node of each segment), drawn over the last ``PLOT_SECONDS`` of
+  the exported time (a long log would draw each beat into a solid block);
 - ``vitals.png``: the per-beat vitals over time (systolic, diastolic and mean pressure per probe
   in mmHg, heart rate in 1/min, stroke volume in ml, cardiac output in l/min, pulse wave
-  velocity in m/s), when the log holds them.
+  velocity in m/s), when the log holds them, over the whole exported time.
+
+``window=(start, end)`` exports only the messages logged in that time [s] (every file; the
+``network`` description is always kept); without it every message, in the same files.
+``progress`` is called with a line of text every ``PROGRESS_EVERY`` decoded messages.
 """
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 from pathlib import Path
-from typing import Any, Iterable, Union
+from typing import Any, Callable, Iterable, Optional, Union
 
 import numpy as np
 
 from hemo_ros.io.mcap_recover import McapContents, decoded_messages, read_mcap
 from hemo_ros.io.messages import WAVEFORM_TOPIC
 from hemo_ros.units import MMHG
+
+PLOT_SECONDS = 5.0          # time span of probes.png and segment_<name>.png [s]
+PROGRESS_EVERY = 200_000    # decoded messages between two progress lines
+Window = Optional[tuple[float, float]]
 
 
 def node_namespace(topics: Iterable[str]) -> str:
@@ -68,11 +78,34 @@ def same_topic(logged: str, wanted: str) -> bool:
     return not logged.startswith('/') and wanted.endswith('/' + logged)
 
 
-def _by_topic(found: McapContents) -> dict[str, tuple[str, list[tuple[int, Any]]]]:
-    """{declared topic: (schema name, [(log_time_ns, decoded message)])} in log-time order."""
+def _network_ids(found: McapContents) -> set[int]:
+    """Channel ids of the ``network`` description (any namespace)."""
+    return {c.id for c in found.channels.values()
+            if c.topic == 'network' or c.topic.endswith('/network')}
+
+
+def _origin_ns(found: McapContents) -> int:
+    """Log time of the first ``network`` message, else of the first message [ns]."""
+    ids = _network_ids(found)
+    times = [m.log_time for m in found.messages if m.channel_id in ids] \
+        or [m.log_time for m in found.messages]
+    return min(times) if times else 0
+
+
+def _by_topic(found: McapContents, keep: Callable[[int], bool],
+              progress: Callable[[str], None]) -> dict[str, tuple[str, list[tuple[int, Any]]]]:
+    """{declared topic: (schema name, [(log_time_ns, decoded message)])} in log-time order.
+
+    Only messages whose log time passes ``keep`` (and every ``network`` message) are decoded.
+    """
     out: dict[str, tuple[str, list]] = {}
-    for schema, channel, message, decoded in decoded_messages(found):
+    ids = _network_ids(found)
+    wanted = [m for m in found.messages if m.channel_id in ids or keep(m.log_time)]
+    for k, (schema, channel, message, decoded) in enumerate(
+            decoded_messages(dataclasses.replace(found, messages=wanted)), 1):
         out.setdefault(channel.topic, (schema.name, []))[1].append((message.log_time, decoded))
+        if k % PROGRESS_EVERY == 0:
+            progress(f'decoded {k} of {len(wanted)} messages')
     namespace = node_namespace(out)
     return {relative_topic(topic, namespace): items for topic, items in out.items()}
 
@@ -112,17 +145,31 @@ def _table(schema: str, items: list, t0: int) -> tuple[list[str], list[list[Any]
     return [], []
 
 
+def _last_seconds(rows: list, t_end: float) -> np.ndarray:
+    """The rows (time in column 0) of the last ``PLOT_SECONDS`` before ``t_end``."""
+    a = np.array(rows, dtype=float)
+    return a[a[:, 0] >= t_end - PLOT_SECONDS]
+
+
+def _plot_end(tables: dict, prefix: str) -> float:
+    """Latest time in the tables whose topic starts with ``prefix`` [s]."""
+    return max((rows[-1][0] for k, rows in tables.items() if k.startswith(prefix) and rows),
+               default=0.0)
+
+
 def _plot_probes(tables: dict, out_dir: Path) -> list[Path]:
     from hemo_ros.plotting import plt, save_figure
     probes = {k: v for k, v in tables.items()
-              if k.startswith('probes/') and k.endswith('/pressure')}
+              if k.startswith('probes/') and k.endswith('/pressure') and v}
     if not probes:
         return []
+    t_end = _plot_end(probes, 'probes/')
     fig, ax = plt.subplots(figsize=(8, 4))
     for topic, rows in sorted(probes.items()):
-        a = np.array(rows, dtype=float)
+        a = _last_seconds(rows, t_end)
         ax.plot(a[:, 0], a[:, 1] / MMHG, label=topic.split('/')[1])
-    ax.set(xlabel='t [s]', ylabel='pressure [mmHg]', title='Probe pressures')
+    ax.set(xlabel='t [s]', ylabel='pressure [mmHg]',
+           title=f'Probe pressures, the last {PLOT_SECONDS:g} s')
     ax.legend()
     return [save_figure(fig, out_dir / 'probes.png', dpi=100)]
 
@@ -156,13 +203,30 @@ def _plot_vitals(tables: dict, out_dir: Path) -> list[Path]:
         a = np.array(tables[f'vitals/{key}'], dtype=float)
         ax.plot(a[:, 0], a[:, 1] * scale, marker='.', markersize=3, color='k')
         ax.set(ylabel=label)
+    for ax in axes[:, 0]:
+        _steady_axis(ax)
     axes[-1, 0].set_xlabel('t [s]')
     return [save_figure(fig, out_dir / 'vitals.png', dpi=100)]
+
+
+def _steady_axis(ax: Any, rel: float = 0.02) -> None:
+    """No offset, and a y span of at least ``rel`` of the level: round-off is no trend.
+
+    A steady patient's vitals differ from beat to beat by round-off (1e-10 of the value);
+    autoscaled with an offset (``1e-10+8.78411567``) that reads as a trend.
+    """
+    ax.ticklabel_format(axis='y', useOffset=False)
+    lo, hi = ax.dataLim.y0, ax.dataLim.y1
+    half = 0.5 * rel * max(abs(lo), abs(hi))
+    if np.isfinite(half) and hi - lo < 2.0 * half:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - half, mid + half)
 
 
 def _plot_segments(tables: dict, out_dir: Path) -> list[Path]:
     from hemo_ros.plotting import plt, save_figure
     names = sorted({k.split('/')[1] for k in tables if k.startswith('segments/')})
+    t_end = _plot_end(tables, 'segments/')
     paths = []
     for name in names:
         fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -171,19 +235,21 @@ def _plot_segments(tables: dict, out_dir: Path) -> list[Path]:
             rows = tables.get(f'segments/{name}/{qty}')
             if not rows:
                 continue
-            a = np.array(rows, dtype=float)
+            a = _last_seconds(rows, t_end)
             n = a.shape[1] - 1
             for idx, label in ((0, 'proximal'), (n // 2, 'middle'), (n - 1, 'distal')):
                 ax.plot(a[:, 0], a[:, 1 + idx] * scale, label=label)
             ax.set(ylabel=f'{qty} [{unit}]')
             ax.legend(loc='upper right')
-        axes[0].set_title(f'Segment {name}')
+        axes[0].set_title(f'Segment {name}, the last {PLOT_SECONDS:g} s')
         axes[1].set_xlabel('t [s]')
         paths.append(save_figure(fig, out_dir / f'segment_{name}.png', dpi=100))
     return paths
 
 
-def export_mcap(path: Union[str, Path, McapContents], out_dir: Union[str, Path]) -> list[Path]:
+def export_mcap(path: Union[str, Path, McapContents], out_dir: Union[str, Path],
+                window: Window = None,
+                progress: Optional[Callable[[str], None]] = None) -> list[Path]:
     """Write CSV tables and PNG plots of a hemo_node MCAP log.
 
     Parameters
@@ -192,6 +258,11 @@ def export_mcap(path: Union[str, Path, McapContents], out_dir: Union[str, Path])
         The ``.mcap`` file (closed or not), or what :func:`read_mcap` read from it.
     out_dir : str or Path
         Output directory (created).
+    window : (float, float), optional
+        Export only messages logged from ``start`` to ``end`` [s] after the ``network``
+        description (the tables' time base); default: all.
+    progress : callable(str), optional
+        Called with a line of progress while decoding.
 
     Returns
     -------
@@ -201,29 +272,27 @@ def export_mcap(path: Union[str, Path, McapContents], out_dir: Union[str, Path])
     Raises
     ------
     ValueError
-        If the file holds no messages.
+        If the file (or the window) holds no messages.
     """
     found = path if isinstance(path, McapContents) else read_mcap(path)
     out_dir = Path(out_dir)
-    topics = _by_topic(found)
+    t0 = _origin_ns(found)
+    keep = ((lambda ns: True) if window is None else
+            (lambda ns: window[0] <= (ns - t0) * 1e-9 <= window[1]))
+    topics = _by_topic(found, keep, progress or (lambda text: None))
     if not topics:
         raise ValueError(f'{found.path}: no messages to export; is it a hemo_node MCAP log?')
+    if window is not None and set(topics) <= {'network'}:
+        raise ValueError(f'{found.path}: no messages from {window[0]:g} to {window[1]:g} s. '
+                         'Fix: give --start/--end within the log')
     out_dir.mkdir(parents=True, exist_ok=True)
-    t0 = (topics['network'][1][0][0] if 'network' in topics
-          else min(items[0][0] for _, items in topics.values()))
     written, tables = [], {}
     for topic, (schema, items) in sorted(topics.items()):
         if topic == 'network':
             written.append(out_dir / 'network.json')
             written[-1].write_text(json.dumps(json.loads(items[-1][1].data), indent=1))
         elif topic == WAVEFORM_TOPIC:
-            rows = []
-            for ns, m in items:
-                d = np.asarray(m.data, dtype=float)[m.layout.data_offset:]
-                n = len(d) // 2
-                rows += [[(ns - t0) * 1e-9, i, d[i], d[n + i]] for i in range(n)]
-            written.append(_write_csv(out_dir / 'inlet__waveform.csv',
-                                      ['t_log', 'index', 't', 'q'], rows))
+            written.append(_write_waveforms(out_dir, items, t0))
         else:
             header, rows = _table(schema, items, t0)
             if header:
@@ -231,3 +300,13 @@ def export_mcap(path: Union[str, Path, McapContents], out_dir: Union[str, Path])
                 written.append(_write_csv(out_dir / f'{_file_name(topic)}.csv', header, rows))
     return (written + _plot_probes(tables, out_dir) + _plot_vitals(tables, out_dir)
             + _plot_segments(tables, out_dir))
+
+
+def _write_waveforms(out_dir: Path, items: list, t0: int) -> Path:
+    """``inlet__waveform.csv``: every accepted waveform as rows ``t_log, index, t, q``."""
+    rows = []
+    for ns, m in items:
+        d = np.asarray(m.data, dtype=float)[m.layout.data_offset:]
+        n = len(d) // 2
+        rows += [[(ns - t0) * 1e-9, i, d[i], d[n + i]] for i in range(n)]
+    return _write_csv(out_dir / 'inlet__waveform.csv', ['t_log', 'index', 't', 'q'], rows)
