@@ -137,6 +137,17 @@ def test_the_oracle_sees_an_out_of_range_value():
         case_from_dict(d, 'fuzz.yaml', NOWHERE)
 
 
+def _load_or_refuse(d: dict) -> None:
+    """A case dict is refused clearly, or accepted with every value inside the stated ranges."""
+    try:
+        case = case_from_dict(d, 'fuzz.yaml', NOWHERE)
+    except Exception as err:  # noqa: BLE001
+        _clear(err, 'fuzz.yaml')
+        return
+    _count('case accepted')
+    assert out_of_bounds(case) == [], 'accepted silently'
+
+
 @fuzz(1500)
 @given(st.lists(st.tuples(st.sampled_from(BASE_PATHS), VALUES), min_size=1, max_size=3))
 def test_case_files(changes):
@@ -147,13 +158,7 @@ def test_case_files(changes):
             _set(d, path, value)
         except (KeyError, IndexError, TypeError):
             pass                           # an earlier change replaced the parent
-    try:
-        case = case_from_dict(d, 'fuzz.yaml', NOWHERE)
-    except Exception as err:  # noqa: BLE001
-        _clear(err, 'fuzz.yaml')
-        return
-    _count('case accepted')
-    assert out_of_bounds(case) == [], 'accepted silently'
+    _load_or_refuse(d)
 
 
 def _get(d, path):
@@ -177,13 +182,7 @@ def test_case_files_with_rescaled_numbers(changes):
     d = copy.deepcopy(BASE)
     for path, factor in changes:
         _set(d, path, _get(BASE, path) * factor)
-    try:
-        case = case_from_dict(d, 'fuzz.yaml', NOWHERE)
-    except Exception as err:  # noqa: BLE001
-        _clear(err, 'fuzz.yaml')
-        return
-    _count('case accepted')
-    assert out_of_bounds(case) == [], 'accepted silently'
+    _load_or_refuse(d)
 
 
 @fuzz(1000)
