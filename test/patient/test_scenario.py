@@ -378,3 +378,23 @@ def test_issue_scenario_with_vitals_csv(tmp_path):
         m = (run[:, 0] >= start[row] - 1e-9) & (run[:, 0] < col['t_end'][row] - 1e-9)
         assert col['aorta_mid/systolic'][row] == pytest.approx(p[m].max(), rel=1e-12)
         assert col['aorta_mid/diastolic'][row] == pytest.approx(p[m].min(), rel=1e-12)
+
+
+@pytest.mark.parametrize('text', [
+    '{"resistance": 1.01}', '{"hemorrhage": {"vessel": "cca", "rate": 1e-6}, "at": 2}',
+    '{"inlet_waveform": {"t": [0, 0.5, 1], "values": [0, 1e-5, 0]}}', '7.0e5', '"x"',
+    '{"rate": NaN}', 'resistance: 2', '{"a": 1, "a": 2}', '[' * 40 + ']' * 40,
+    '[' * 3000 + ']' * 3000, '{"a": [1, {"b": [2, 3]}]}'])
+def test_a_message_reads_as_the_yaml_loader_reads_it(text):
+    """The JSON fast path of scenario/action gives the YAML loader's data, or its refusal."""
+    import yaml
+
+    from hemo_ros.case import read_yaml
+    from hemo_ros.patient.scenario import read_message
+    try:
+        expected = read_yaml(text)
+    except yaml.YAMLError as err:
+        with pytest.raises(type(err)):
+            read_message(text)
+        return
+    assert read_message(text) == expected
