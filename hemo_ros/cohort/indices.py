@@ -2,7 +2,8 @@
 
 Per probe systolic, diastolic, mean and pulse pressure [Pa]; the augmentation index [%] at
 the design's central probe; ``pwv`` [m/s] between the case's ``pwv_probes``; heart rate [Hz],
-stroke volume [m^3] (the inflow per beat the subject's case prescribes) and cardiac output
+stroke volume [m^3] (the inflow per beat the subject's case prescribes, or with a heart the
+net flow at the central probe) and cardiac output
 [m^3/s]. The pressures and the PWV come from :mod:`hemo_ros.patient.vitals`, the code that
 reports a live patient's vitals.
 """
@@ -13,7 +14,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from hemo_ros.case import Case
-from hemo_ros.cohort.modifiers import beat_volume, ejection_interval
+from hemo_ros.cohort.modifiers import beat_volume, ejection_interval, positive_lobe
 from hemo_ros.patient.runner import CycleRecord
 from hemo_ros.patient.vitals import augmentation_index, beat_vitals, pwv_pair, wave_foot
 
@@ -79,16 +80,32 @@ def pwv(case: Case, t: np.ndarray, period: float,
     return length / (feet[1] - feet[0])
 
 
-def central_aix(case: Case, t: np.ndarray, period: float, p: np.ndarray) -> Optional[float]:
+def central_aix(ejection: float, t: np.ndarray, period: float, p: np.ndarray
+                ) -> Optional[float]:
     """Augmentation index [%] of pressure ``p`` [Pa], searched over the ejection.
 
-    The window runs from the wave's foot for as long as the inflow's ejection lasts.
+    The window runs from the wave's foot for as long as the ejection lasts (``ejection``
+    [s]).
     """
     t, p = from_diastole(t, period, {'p': p}, 'p')
     p = p['p']
     foot = upstroke_foot(t, p)
-    start, end = ejection_interval(case.inlets[0])
-    return augmentation_index(t, p, None if foot is None else foot + (end - start))
+    return augmentation_index(t, p, None if foot is None else foot + ejection)
+
+
+def ejection(case: Case, record: CycleRecord, central: int) -> tuple[float, float]:
+    """(ejection time [s], stroke volume [m^3]) of a subject's beat.
+
+    With a prescribed inflow, those of its first inlet's table (all inlets for the volume);
+    with a heart, those of the flow at the ``central`` probe, the aortic root: its positive
+    lobe and its net volume over the beat.
+    """
+    if case.inlets:
+        start, end = ejection_interval(case.inlets[0])
+        return end - start, stroke_volume(case)
+    q = record.values[:, central, 1]
+    start, end = positive_lobe(record.t, q, record.period)
+    return end - start, float(np.mean(q) * record.period)
 
 
 def subject_indices(case: Case, record: CycleRecord, probes: Sequence[str],
@@ -99,13 +116,13 @@ def subject_indices(case: Case, record: CycleRecord, probes: Sequence[str],
     """
     t = record.t
     p = {n: record.values[:, k, 0] for k, n in enumerate(probes)}
-    sv = stroke_volume(case)
+    ejection_time, sv = ejection(case, record, list(probes).index(central))
     v = beat_vitals(0, t, record.period, p, np.full(t.size, sv / record.period))
     row: dict[str, float] = {}
     for n in probes:
         row.update({f'{n}/systolic': v.systolic[n], f'{n}/diastolic': v.diastolic[n],
                     f'{n}/mean': v.mean[n], f'{n}/pulse_pressure': v.systolic[n] - v.diastolic[n]})
-    aix = central_aix(case, t, record.period, p[central])
+    aix = central_aix(ejection_time, t, record.period, p[central])
     velocity = pwv(case, t, record.period, p)
     row.update(augmentation_index=np.nan if aix is None else float(aix),
                pwv=np.nan if velocity is None else velocity, heart_rate=v.heart_rate,

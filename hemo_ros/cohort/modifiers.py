@@ -26,14 +26,21 @@ MIN_DIASTOLE = 0.1
 
 def ejection_interval(inlet: Inlet) -> tuple[float, float]:
     """(start, end) [s] of the positive inflow lobe that holds the peak: the ejection."""
-    t, q = np.asarray(inlet.t), np.asarray(inlet.values)
+    return positive_lobe(np.asarray(inlet.t), np.asarray(inlet.values), inlet.period)
+
+
+def positive_lobe(t: np.ndarray, q: np.ndarray, period: float) -> tuple[float, float]:
+    """(start, end) [s] of the run of positive ``q`` (samples at ``t`` [s]) holding its peak.
+
+    The end is the next sample's time (``period`` [s] after the last sample).
+    """
     k = int(np.argmax(q))
     lo, hi = k, k
     while lo > 0 and q[lo - 1] > 0.0:
         lo -= 1
     while hi < q.size - 1 and q[hi + 1] > 0.0:
         hi += 1
-    end = float(t[hi + 1]) if hi + 1 < t.size else inlet.period
+    end = float(t[hi + 1]) if hi + 1 < t.size else period
     return float(t[lo]), end
 
 

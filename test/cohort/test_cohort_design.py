@@ -299,3 +299,25 @@ def test_heart_modifiers_act_on_the_heart_of_the_adult():
         pytest.approx(0.8 * lv0.E_act)
     with pytest.raises(ValueError, match='has a heart'):
         MODIFIERS['stroke_volume'](adult, 1.1)
+
+
+def test_a_cohort_of_the_adult_with_a_heart_gives_every_index():
+    """With a heart there is no inflow table: the ejection and the stroke volume come from
+    the flow at the central probe (the aortic root), and a higher afterload ejects less."""
+    from pathlib import Path
+
+    from hemo_ros.cohort.design import design_from_dict
+    from hemo_ros.cohort.subject import simulate
+    cases = Path(__file__).resolve().parents[2] / 'config' / 'cases'
+    design = design_from_dict({'base_case': 'adult_live.yaml', 'central_probe': 'aortic_root',
+                               'parameters': {'r': {'modifier': 'resistance',
+                                                    'levels': [0.8, 1.25]}}},
+                              'heart.yaml', cases)
+    rows = [simulate(design, s)[0] for s in design.subjects()]
+    assert [r['status'] for r in rows] == ['ok', 'ok'], rows
+    low, high = rows
+    assert 60e-6 < high['stroke_volume'] < low['stroke_volume'] < 100e-6   # [m^3]
+    assert high['aortic_root/mean'] > low['aortic_root/mean']
+    for r in rows:
+        assert np.isfinite(r['augmentation_index']) and 3.0 < r['pwv'] < 15.0
+        assert r['cardiac_output'] == pytest.approx(r['stroke_volume'] * r['heart_rate'])
