@@ -62,7 +62,7 @@ LU_VALID, LU_AGE, CONTRACTION, FACTORISATIONS, SPATIAL_VALID = 0, 1, 2, 3, 4
 # --------------------------------------------------------------------------- tube laws
 # tube_law(A, form, A_ref, p0, k, c) -> (p [Pa], dp/dA [Pa/m^2], in domain): one node's tube
 # law over the step, the compiled law of code ``form`` (p0, k: the step's terms; c: the
-# law's constant), dispatched over the shipped laws of the registry (models/registry.py).
+# law's constant), dispatched over the shipped laws of the registry (laws/registry.py).
 tube_law = registry.tube_law_dispatch(registry.shipped_forms())
 LINEAR = registry.WALL_MODELS['linear_elastic'].form   # p0 + k (s - 1)
 

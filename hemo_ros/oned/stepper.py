@@ -113,7 +113,7 @@ class SchemeArrays(NamedTuple):
 class WallArrays(NamedTuple):
     """Nodal tube laws of the compiled step (``WallSet.kernel_arrays``, shared in place)."""
 
-    form: np.ndarray    # law code (the tube law's form, models/registry.py)
+    form: np.ndarray    # law code (the tube law's form, laws/registry.py)
     A_ref: np.ndarray   # reference area [m^2]
     k: np.ndarray       # elastic stiffness [Pa]
     jm: np.ndarray      # Gent limit [-]
