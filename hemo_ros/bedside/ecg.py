@@ -27,6 +27,7 @@ WIDTHS = np.array([0.25, 0.1, 0.1, 0.1, 0.4])                               # [r
 RANGE_MV = (-0.4, 1.2)          # [mV] the paper's output range
 WANDER = 0.005                  # baseline wander amplitude [model units]
 TWO_PI = 2.0 * np.pi
+SHORT = 256                     # samples up to which Ecgsyn integrates without lfilter
 
 
 class BeatPhase:
@@ -43,6 +44,7 @@ class BeatPhase:
         self.theta: list[float] = []    # unwrapped angle at the knots [rad]
         self.r_peaks: list[float] = []  # R-peak times [s]
         self._aim = (0.0, 0.0)          # (time, angle) the last segment heads for
+        self._arrays: tuple[np.ndarray, ...] | None = None   # knots as arrays (_knots)
 
     def add_beat(self, start: float, period: float, onset: float) -> None:
         """Register the beat starting at ``start`` [s], ``period`` [s] long, R at start + onset."""
@@ -57,25 +59,35 @@ class BeatPhase:
         self._knot(r, TWO_PI * k)
         self.r_peaks.append(r)
         self._aim = (start + period + onset, TWO_PI * (k + 1))
+        self._arrays = None
 
     def _knot(self, t: float, theta: float) -> None:
         if t > self.t[-1]:
             self.t.append(t)
             self.theta.append(theta)
+            self._arrays = None
+
+    def _knots(self) -> tuple[np.ndarray, ...]:
+        """Knot times and angles; times with the aim appended and the slopes between (cached)."""
+        if self._arrays is None:
+            t, theta = np.array(self.t), np.array(self.theta)
+            knots_t, knots_th = np.append(t, self._aim[0]), np.append(theta, self._aim[1])
+            self._arrays = (t, theta, knots_t, np.diff(knots_th) / np.diff(knots_t))
+        return self._arrays
 
     def at(self, t: np.ndarray) -> np.ndarray:
         """Theta [rad] at times ``t`` [s] (beyond the last R: on towards the next estimate)."""
         t_end, th_end = self.t[-1], self.theta[-1]
         slope = (self._aim[1] - th_end) / (self._aim[0] - t_end)
-        return np.where(t <= t_end, np.interp(t, self.t, self.theta),
+        knots_t, knots_th = self._knots()[:2]
+        return np.where(t <= t_end, np.interp(t, knots_t, knots_th),
                         th_end + slope * (t - t_end))
 
     def rate(self, t: np.ndarray) -> np.ndarray:
         """Angular speed dTheta/dt [rad/s] at times ``t`` (the local 2 pi / RR)."""
-        knots_t = np.append(self.t, self._aim[0])
-        knots_th = np.append(self.theta, self._aim[1])
-        i = np.clip(np.searchsorted(knots_t, t, side='right') - 1, 0, knots_t.size - 2)
-        return (knots_th[i + 1] - knots_th[i]) / (knots_t[i + 1] - knots_t[i])
+        knots_t, slopes = self._knots()[2:]
+        i = np.searchsorted(knots_t, t, side='right') - 1
+        return slopes[np.minimum(np.maximum(i, 0), slopes.size - 1)]
 
     def forget_after(self, t: float) -> None:
         """Drop the beats whose R peak is after ``t`` [s] (the model went back in time)."""
@@ -84,14 +96,17 @@ class BeatPhase:
             while len(self.t) > 1 and self.t[-1] > t:
                 self.t.pop()
                 self.theta.pop()
+        self._arrays = None
 
 
 def event_shape(omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Event angles and widths [rad] at angular speed ``omega`` [rad/s] (rows: samples)."""
-    hr_factor = np.sqrt(omega / TWO_PI)[:, None]            # sqrt(HR / 60 per min)
-    scale = np.hstack([np.sqrt(hr_factor), hr_factor, np.ones_like(hr_factor), hr_factor,
-                       np.sqrt(hr_factor)])
-    return ANGLES * scale, WIDTHS * hr_factor
+    hr_factor = np.sqrt(omega / TWO_PI)                    # sqrt(HR / 60 per min)
+    root = np.sqrt(hr_factor)
+    scale = np.empty((hr_factor.size, ANGLES.size))
+    scale[:, 0], scale[:, 1], scale[:, 2], scale[:, 3], scale[:, 4] = (
+        root, hr_factor, 1.0, hr_factor, root)
+    return ANGLES * scale, WIDTHS * hr_factor[:, None]
 
 
 def forcing(theta: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -113,6 +128,7 @@ class Ecgsyn:
         h = 1.0 / self.fs
         decay = np.exp(-h)
         self._b, self._a = np.array([h / 2, h / 2 * decay]), np.array([1.0, -decay])
+        self._coefficients = (float(self._b[0]), float(self._b[1]), float(self._a[1]))
         self._zi = np.zeros(1)
         last = self._steady(0.0, period)[-int(round(period * self.fs)):]
         self.offset = float(last.min())                  # z at -0.4 mV
@@ -127,9 +143,23 @@ class Ecgsyn:
         return self._integrate(forcing(th, np.full(n, TWO_PI / period)))
 
     def _integrate(self, g: np.ndarray) -> np.ndarray:
-        """Values of z at the samples of forcing ``g``, continuing from the previous call."""
-        z, self._zi = lfilter(self._b, self._a, g, zi=self._zi)
-        return z
+        """Values of z at the samples of forcing ``g``, continuing from the previous call.
+
+        A frame's few samples run the filter's recurrence in Python (lfilter's transposed
+        direct form, the same operations in the same order: the same doubles) without
+        lfilter's call overhead.
+        """
+        if g.size > SHORT:
+            z, self._zi = lfilter(self._b, self._a, g, zi=self._zi)
+            return z
+        b0, b1, a1 = self._coefficients
+        state, out = float(self._zi[0]), []
+        for x in g.tolist():
+            y = b0 * x + state
+            state = b1 * x - a1 * y
+            out.append(y)
+        self._zi = np.array([state])
+        return np.array(out)
 
     def prime(self, theta: float, period: float) -> None:
         """Start as if steady beats of ``period`` [s] had led up to angle ``theta`` [rad].

@@ -22,6 +22,7 @@ ECG_RATE = 500.0          # [Hz]
 ARTERIAL_RATE = 125.0     # [Hz] ABP, PLETH and the probe channels
 ABP_PROBE = 'radial'      # the case probe read as the arterial line
 HISTORY = 4.0             # [s] of PLETH kept for the foot search
+MAX_CHUNKS = 64           # pops whose PPG samples may wait unjoined for the foot search
 
 
 @dataclass
@@ -90,8 +91,11 @@ class BedsideMonitor:
         t0 = model.t
         self.channels = {'II': _Channel(ECG_RATE, t0), 'ABP': _Channel(ARTERIAL_RATE, t0)}
         self._steps: list[tuple[float, ...]] = []
-        self._pleth = (np.zeros(0), np.zeros(0))
-        self._flow = np.zeros((0, 2))                         # (t, inflow) of past steps
+        # per pop: PPG times, PPG, (t, inflow) rows of its steps, and that pop's cut
+        # t_now - HISTORY; joined only when a beat's foot is searched (_history)
+        self._chunks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = [
+            (np.zeros(0), np.zeros(0), np.zeros((0, 2)))]
+        self._cuts: list[float] = [-math.inf]
         self._pending_pat: list[tuple[float, float]] = []     # (R, RR) awaiting the foot
         self._r_out = 0
         self._beat = model.beat_index
@@ -115,7 +119,9 @@ class BedsideMonitor:
         pv = m.probe_values()
         row = (m.t, pv[self.abp_probe][0], m.outlet_volume(self.ppg_vessel),
                m.arterial_inflow())
-        self._steps.append(row + tuple(v for n in self.extra for v in pv[n][:2]))
+        if self.extra:
+            row += tuple(v for n in self.extra for v in pv[n][:2])
+        self._steps.append(row)
 
     def after_restore(self) -> None:
         """The model went back in time: forget the steps and beats after its new time."""
@@ -149,6 +155,36 @@ class BedsideMonitor:
         chunk.pulse_arrival = self._arrivals(signals['PLETH'], steps[:-1, [0, 3]], t_now)
         return chunk
 
+    def _history(self, new: Sampled, inflow: np.ndarray,
+                 t_now: float) -> Optional[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """PPG (t, y) and (t, inflow) rows of the last HISTORY [s] and this pop's new ones.
+
+        None while no pending beat is complete: the pops' chunks then wait unjoined (up to
+        MAX_CHUNKS of them), which keeps the same samples as joining and cutting at every pop.
+        """
+        self._chunks.append((new.t, new.values, inflow))
+        self._cuts.append(t_now - HISTORY)
+        if len(self._chunks) < MAX_CHUNKS and \
+                all(r + rr > t_now for r, rr in self._pending_pat):
+            return None
+        t, y, flow = self._joined()
+        cut = self._cuts[-1]
+        keep = t >= cut
+        self._chunks, self._cuts = [(t[keep], y[keep], flow[flow[:, 0] >= cut])], [-math.inf]
+        return t, y, flow
+
+    def _joined(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The chunks joined, each cut at the latest cut of the pops after it (not the last)."""
+        cuts, cut = [-math.inf], -math.inf
+        for c in self._cuts[-2::-1]:
+            cut = max(cut, c)
+            cuts.append(cut)
+        cuts.reverse()
+        t, y, flow = (np.concatenate([chunk[i] for chunk in self._chunks]) for i in range(3))
+        keep = t >= np.repeat(cuts, [chunk[0].size for chunk in self._chunks])
+        flow_keep = flow[:, 0] >= np.repeat(cuts, [len(chunk[2]) for chunk in self._chunks])
+        return t[keep], y[keep], flow[flow_keep]
+
     def _arrivals(self, new: Sampled, inflow: np.ndarray,
                   t_now: float) -> list[tuple[float, float, Optional[float]]]:
         """(R, arrival, transit time) of the beats whose PPG upstroke is now complete.
@@ -156,12 +192,10 @@ class BedsideMonitor:
         Arrival: R peak to the PPG foot. Transit: the foot of the flow into the arteries
         (the aortic valve opening; the pre-ejection period after R) to the PPG foot.
         """
-        t = np.concatenate([self._pleth[0], new.t])
-        y = np.concatenate([self._pleth[1], new.values])
-        flow = np.concatenate([self._flow, inflow])
-        keep = t >= t_now - HISTORY
-        self._pleth = (t[keep], y[keep])
-        self._flow = flow[flow[:, 0] >= t_now - HISTORY]
+        history = self._history(new, inflow, t_now)
+        if history is None:
+            return []
+        t, y, flow = history
         out, waiting = [], []
         for r, rr in self._pending_pat:
             if r + rr > t_now:

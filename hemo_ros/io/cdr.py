@@ -27,6 +27,10 @@ import numpy as np
 
 ENCAPSULATION = b'\x00\x01\x00\x00'    # CDR_LE, options 0
 _F8 = np.dtype('<f8')
+_STAMP = struct.Struct('<iI')          # builtin_interfaces/Time: sec, nanosec
+_TWO_DOUBLES = struct.Struct('<dd')
+_DOUBLE = struct.Struct('<d')
+_JOINT_TAIL = struct.Struct('<dII')    # one position, empty velocity and effort
 
 
 def _pad(offset: int, align: int) -> bytes:
@@ -112,19 +116,18 @@ def _frame_id_part(frame_id: str) -> bytes:
 
 def fluid_pressure(p: float, time_ns: int, frame_id: str, variance: float = 0.0) -> bytes:
     """CDR of :func:`hemo_ros.io.messages.fluid_pressure` (pressure [Pa], stamp [ns])."""
-    sec, nanosec = _split_ns(time_ns)
-    return (ENCAPSULATION + struct.pack('<iI', sec, nanosec) + _frame_id_part(frame_id)
-            + struct.pack('<dd', float(p), float(variance)))
+    return (ENCAPSULATION + _STAMP.pack(*_split_ns(time_ns)) + _frame_id_part(frame_id)
+            + _TWO_DOUBLES.pack(float(p), float(variance)))
 
 
 def float64(value: float) -> bytes:
     """CDR of a ``std_msgs/msg/Float64``."""
-    return ENCAPSULATION + struct.pack('<d', float(value))
+    return ENCAPSULATION + _DOUBLE.pack(float(value))
 
 
 def clock(time_ns: int) -> bytes:
     """CDR of a ``rosgraph_msgs/msg/Clock`` at ``time_ns`` [ns]."""
-    return ENCAPSULATION + struct.pack('<iI', *_split_ns(time_ns))
+    return ENCAPSULATION + _STAMP.pack(*_split_ns(time_ns))
 
 
 @lru_cache(maxsize=64)
@@ -141,10 +144,10 @@ def joint_state(value: float, time_ns: int, name: str) -> bytes:
 
     Header stamp ``time_ns`` [ns], empty frame_id; position [value], no velocity or effort.
     """
-    return (ENCAPSULATION + struct.pack('<iI', *_split_ns(time_ns)) + _joint_state_middle(name)
-            + struct.pack('<dII', float(value), 0, 0))
+    return (ENCAPSULATION + _STAMP.pack(*_split_ns(time_ns)) + _joint_state_middle(name)
+            + _JOINT_TAIL.pack(float(value), 0, 0))
 
 
 def header(time_ns: int, frame_id: str) -> bytes:
     """CDR of a ``std_msgs/msg/Header`` (stamp [ns], frame_id)."""
-    return ENCAPSULATION + struct.pack('<iI', *_split_ns(time_ns)) + _string(frame_id)
+    return ENCAPSULATION + _STAMP.pack(*_split_ns(time_ns)) + _string(frame_id)

@@ -80,10 +80,13 @@ class MonitorTopics:
             return
         for key, channel in self.waves.items():
             s = chunk.signals[key]
-            for t, v in zip(s.t.tolist(), s.values.tolist()):
-                t_ns = stamp_ns(t)
-                sink.put(channel, cdr.fluid_pressure(v, t_ns, self.sites[0]) if key == 'ABP'
-                         else cdr.joint_state(v, t_ns, key), t_ns)
+            stamps = [stamp_ns(t) for t in s.t.tolist()]
+            if key == 'ABP':
+                frame_id, encode = self.sites[0], cdr.fluid_pressure
+            else:
+                frame_id, encode = key, cdr.joint_state
+            sink.put_all([(channel, encode(v, t_ns, frame_id), t_ns)
+                          for v, t_ns in zip(s.values.tolist(), stamps)])
         beats = self.beats
         for r in chunk.r_peaks:
             sink.put(beats['r_peak'], partial(cdr.header, stamp_ns(r), 'N'), stamp_ns(r))

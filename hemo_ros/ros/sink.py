@@ -23,7 +23,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 import time
-from typing import Any, Callable, Optional, Union
+from typing import Any, Callable, Iterable, Optional, Union
 
 from rclpy.serialization import serialize_message
 
@@ -78,23 +78,31 @@ class Sink:
 
         Sends the whole queue if it exceeds ``max_backlog``.
         """
-        self._queue.append((channel, data, t_ns))
-        if len(self._queue) > self.max_backlog:
+        queue = self._queue
+        queue.append((channel, data, t_ns))
+        if len(queue) > self.max_backlog:
+            self.flush()
+
+    def put_all(self, messages: Iterable[tuple[Channel, Payload, int]]) -> None:
+        """Queue (channel, data, t_ns) triples in order, as :meth:`put` does one."""
+        queue = self._queue
+        queue.extend(messages)
+        if len(queue) > self.max_backlog:
             self.flush()
 
     def send_until(self, deadline: float) -> int:
         """Send queued messages while ``time.monotonic() < deadline``; returns how many."""
-        count, queue = 0, self._queue
-        while queue and time.monotonic() < deadline:
-            self._emit(*queue.popleft())
+        count, queue, now, emit = 0, self._queue, time.monotonic, self._emit
+        while queue and now() < deadline:
+            emit(*queue.popleft())
             count += 1
         return count
 
     def flush(self) -> int:
         """Send everything queued; returns how many."""
-        count = len(self._queue)
-        while self._queue:
-            self._emit(*self._queue.popleft())
+        count, queue, emit = len(self._queue), self._queue, self._emit
+        while queue:
+            emit(*queue.popleft())
         return count
 
     def send(self, channel: Channel, message: Any, t_ns: int) -> None:
@@ -111,8 +119,9 @@ class Sink:
         if callable(data):
             data = data()
         channel.publisher.publish(data)
-        if self.log is not None:
-            self.log.write(channel.topic, channel.type_name, data, t_ns)
-        if self.bridge is not None:
-            self.bridge.log(channel.topic, channel.type_name, data, t_ns)
+        log, bridge = self.log, self.bridge
+        if log is not None:
+            log.write(channel.topic, channel.type_name, data, t_ns)
+        if bridge is not None:
+            bridge.log(channel.topic, channel.type_name, data, t_ns)
         self.sent += 1

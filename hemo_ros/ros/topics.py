@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import re
 from typing import Any, Iterable, Optional
 
+from rclpy.event_handler import PublisherEventCallbacks
+
 from hemo_ros.io.messages import FLOW_TOPIC, WAVEFORM_TOPIC
 from hemo_ros.patient.vitals import HEART_COLUMNS, PRESSURE_KINDS
 from hemo_ros.ros import qos
@@ -25,6 +27,13 @@ FLUID = 'sensor_msgs/msg/FluidPressure'
 FLOAT = 'std_msgs/msg/Float64'
 JOINT = 'sensor_msgs/msg/JointState'
 STRING = 'std_msgs/msg/String'
+
+#: Publishers of the per-segment, per-probe and per-block topics get no QoS event handlers.
+#: rclpy gives each publisher two by default (they log a subscriber whose QoS or type does not
+#: match; the subscriber's side logs it too), and the executor rebuilds its wait set from every
+#: handler at each spin: the ~500 handlers of the adult case cost the node's main thread about
+#: 55 ms CPU per second. The node-wide topics keep rclpy's handlers.
+NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 
 
 @dataclass(frozen=True)
@@ -215,7 +224,8 @@ class TopicSet:
         self.channels: dict[tuple[str, str], Channel] = {}
         for t in self.topics:
             publisher = None if t.row.is_input else node.create_publisher(
-                message_class(t.row.type_name), t.name, self.profiles[t.row.qos])
+                message_class(t.row.type_name), t.name, self.profiles[t.row.qos],
+                event_callbacks=NO_EVENTS if t.item else None)
             resolved = (publisher.topic_name if publisher is not None
                         else node.resolve_topic_name(t.name))
             self.channels[t.row.name, t.item] = Channel(resolved, t.row.type_name, publisher)

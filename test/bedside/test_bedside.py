@@ -54,6 +54,43 @@ def test_ecgsyn_spans_the_papers_range_and_peaks_at_each_r():
         assert abs(t[near][np.argmax(mv[near])] - r) <= 1.0 / fs
 
 
+def test_ecg_in_frame_sized_pieces_equals_one_call_to_the_double():
+    """A frame's few samples skip lfilter (ecg.SHORT); the doubles must not change."""
+    phase, T = BeatPhase(), 0.875
+    for k in range(6):
+        phase.add_beat(k * T, T * (1.0 + 0.05 * (k % 3)), 0.233)
+    t = np.arange(0.0, 5 * T, 1 / ECG_RATE)
+    whole = Ecgsyn(ECG_RATE, T, 0.25).samples(t, phase)        # > SHORT: lfilter
+    pieced = Ecgsyn(ECG_RATE, T, 0.25)
+    cuts = np.cumsum(np.random.default_rng(3).integers(1, 12, t.size))
+    parts = [pieced.samples(chunk, phase) for chunk in np.split(t, cuts[cuts < t.size])]
+    assert np.array_equal(np.concatenate(parts), whole)
+
+
+def test_monitor_output_does_not_depend_on_how_often_it_is_popped():
+    """Popped every step or every 9 steps: the same samples and pulse arrivals.
+
+    To rounding only: a sample falling on a step's time is interpolated in whichever of
+    the two step intervals around it the pop holds.
+    """
+    models = [build_model(load_case(ADULT)) for _ in range(2)]
+    monitors = [BedsideMonitor(m) for m in models]
+    chunks: list[list] = [[], []]
+    for k in range(int(3.0 / models[0].dt)):
+        for every, model, monitor, out in zip((1, 9), models, monitors, chunks):
+            model.step()
+            monitor.after_step()
+            if (k + 1) % every == 0:
+                out.append(monitor.pop())
+    for monitor, out in zip(monitors, chunks):
+        out.append(monitor.pop())
+    for key in ('II', 'ABP', 'PLETH'):
+        a, b = (np.concatenate([c.signals[key].values for c in out]) for out in chunks)
+        assert a.size == b.size > 0 and np.allclose(a, b, rtol=1e-12, atol=0.0)
+    a, b = (np.array([p for c in out for p in c.pulse_arrival], float) for out in chunks)
+    assert len(a) >= 2 and a.shape == b.shape and np.allclose(a, b, rtol=1e-9, atol=0.0)
+
+
 def test_pulse_foot_by_intersecting_tangents_on_an_analytic_upstroke():
     t = np.linspace(0.0, 0.6, 601)
     y = 1.0 + np.where(t < 0.25, 0.0, 1.0 - np.exp(-(t - 0.25) / 0.05))   # foot at 0.25 s

@@ -73,6 +73,33 @@ def test_send_until_stops_at_the_deadline_and_a_backlog_goes_at_once():
     assert len(sink) == 0 and len(channel.publisher.sent) == 10
 
 
+def test_put_all_queues_in_order_and_a_backlog_goes_at_once():
+    sink, channel = Sink(max_backlog=5), _channel()
+    sink.put_all([(channel, cdr.float64(k), k) for k in range(3)])
+    assert len(sink) == 3 and sink.send_until(math.inf) == 3
+    sink.put_all([(channel, lambda k=k: cdr.float64(k), k) for k in range(6)])
+    assert len(sink) == 0
+    assert channel.publisher.sent == [cdr.float64(k) for k in (*range(3), *range(6))]
+
+
+def test_per_item_publishers_have_no_event_handlers_the_node_wide_ones_keep_them():
+    import rclpy
+
+    from hemo_ros.ros.topics import BY_NAME, NETWORK, TopicSet
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node('hemo_sink_test', context=context)
+        topics = TopicSet(node, {'segment': ['aorta'], 'probe': ['radial']}, 10)
+        per_item = [topics.get(BY_NAME['segments/{name}/pressure'], 'aorta'),
+                    topics.get(BY_NAME['probes/{name}/pressure'], 'radial')]
+        assert [len(c.publisher.event_handlers) for c in per_item] == [0, 0]
+        assert len(topics.get(NETWORK).publisher.event_handlers) > 0
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
 def test_send_serialises_a_message_once_and_record_only_logs(tmp_path):
     bridge, out = _Bridge(), Channel('/bed7/network', 'std_msgs/msg/String', _Publisher())
     inlet = Channel('/bed7/inlet/flow', FLOAT)            # an input: no publisher
