@@ -8,7 +8,8 @@ Prints:
    executor; from /proc/PID/stat, so other load on the machine inflates it less than wall
    time), the node's own busy wall time per simulated second (``compute_s_per_sim_s`` of
    /diagnostics), the real-time factor, and the share of steps finished after their deadline,
-   with the load average (a real-time factor is only as good as the CPU the machine gives);
+   with the load average (a real-time factor is only as good as the CPU the machine gives),
+   and the CPU per simulated second of the node's three busiest threads;
 3. every segment's pressure and flow topic and every probe topic: messages received per topic
    by one Python subscriber (fewest, most, expected from the configured rates);
 4. the publish rate achieved on a probe topic and its jitter, and the latency from an
@@ -63,31 +64,50 @@ def offline_headroom(case_path, sim_seconds=1.0):
 
 
 def process_cpu_s(pid):
-    """User + system CPU time of process ``pid`` so far, all threads [s] (/proc/PID/stat)."""
+    """User + system CPU time of process ``pid`` so far, all threads [s] (/proc/PID/stat).
+
+    ``pid`` may also be ``'PID/task/TID'``: that one thread's.
+    """
     fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def thread_cpu_s(pid):
+    """{thread id: user + system CPU time so far [s]} of the threads of process ``pid``."""
+    out = {}
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        try:
+            out[task.name] = process_cpu_s(f'{pid}/task/{task.name}')
+        except OSError:                 # the thread ended meanwhile
+            continue
+    return out
+
+
 def diagnostics_snapshot(listener, pid):
-    """Wait for the next /diagnostics report; (receive time, its values, node CPU s then)."""
+    """Wait for the next /diagnostics report; (receive time, its values, node CPU s then).
+
+    The CPU is a pair: the whole process [s] and {thread id: [s]}.
+    """
     n0 = len(listener.messages('/diagnostics'))
     listener.wait_for(lambda: len(listener.messages('/diagnostics')) > n0, 5,
                       'a /diagnostics report')
-    cpu = process_cpu_s(pid)
+    cpu = (process_cpu_s(pid), thread_cpu_s(pid))
     t_rx, msg = listener.messages('/diagnostics')[-1]
     return t_rx, diagnostics_values(msg), cpu
 
 
 def node_figures(first, last):
     """Figures of the node between two diagnostics snapshots."""
-    (t0, d0, c0), (t1, d1, c1) = first, last
+    (t0, d0, (c0, k0)), (t1, d1, (c1, k1)) = first, last
     sim = float(d1['sim_time']) - float(d0['sim_time'])
+    threads = sorted((k1[k] - k0.get(k, 0.0) for k in k1), reverse=True)
     steps = int(d1['steps']) - int(d0['steps'])
     late = int(d1['step_overruns']) - int(d0['step_overruns'])
     return {'sim_s': sim, 'wall_s': t1 - t0, 'rtf': sim / (t1 - t0),
             'cpu_per_sim_s': (c1 - c0) / max(sim, 1e-12), 'steps': steps, 'late': late,
             'late_pct': 100.0 * late / max(steps, 1),
             'busy_per_sim_s': float(d1['compute_s_per_sim_s']),
+            'threads_per_sim_s': [c / max(sim, 1e-12) for c in threads[:3]],
             'resyncs': int(d1['schedule_resyncs']) - int(d0['schedule_resyncs'])}
 
 
@@ -207,6 +227,8 @@ def main():
           f"{fig['load'][0]:.2f} -> {fig['load'][1]:.2f} on {os.cpu_count()} CPUs:")
     print(f"  compute per simulated s: {fig['cpu_per_sim_s']:.3f} s CPU (whole node process); "
           f"busy wall time {fig['busy_per_sim_s']:.3f} s (/diagnostics, last second)")
+    print('  busiest threads (the solver thread first, then the executor and DDS): '
+          + ', '.join(f'{c:.3f}' for c in fig['threads_per_sim_s']) + ' s CPU per simulated s')
     print(f"  real-time factor {fig['rtf']:.3f}; late steps {fig['late']} of {fig['steps']} "
           f"({fig['late_pct']:.2f} %), schedule resyncs {fig['resyncs']}; Newton iterations "
           f"mean {float(diag['newton_iterations_mean']):.2f}")
