@@ -32,7 +32,7 @@ STRING = 'std_msgs/msg/String'
 #: rclpy gives each publisher two by default (they log a subscriber whose QoS or type does not
 #: match; the subscriber's side logs it too), and the executor rebuilds its wait set from every
 #: handler at each spin: the ~500 handlers of the adult case cost the node's main thread about
-#: 55 ms CPU per second. The node-wide topics keep rclpy's handlers.
+#: 50 ms CPU per simulated second (docs/benchmarks.md). The node-wide topics keep rclpy's.
 NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 
 
