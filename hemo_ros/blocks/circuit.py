@@ -106,6 +106,12 @@ class Circuit:
         self.nvalues = self.rows.size
         self.base_R = [(w.R1, w.R2) for w in self.outlets]
         self._sites = self._heart_sites()
+        # what volume() reads of x: chamber volumes, and compliance x pressure [m^3/Pa, -]
+        self._volume_dofs = np.array([c.V for c in self.chambers.values()], dtype=int)
+        self._stored = (np.array([c.spec.C for c in self.compartments.values()]
+                                 + [w.C for w in self.outlets]),
+                        np.array([c.p for c in self.compartments.values()]
+                                 + [w.pc for w in self.outlets], dtype=int))
 
     def _arrays(self, s: Stamps) -> CircuitArrays:
         diff = {r for r, _, _ in s.E}
@@ -220,11 +226,10 @@ class Circuit:
 
     def volume(self, x: np.ndarray) -> float:
         """Blood in the chambers, compartments and Windkessels [m^3] (1D vessels apart)."""
-        v = self.spec.peripheral_volume
-        v += sum(x[c.V] for c in self.chambers.values())
-        v += sum(c.spec.V0 + c.shift + c.spec.C * x[c.p] for c in self.compartments.values())
-        v += sum(w.C * x[w.pc] for w in self.outlets)
-        return float(v)
+        C, dofs = self._stored
+        unstressed = sum(c.spec.V0 + c.shift for c in self.compartments.values())
+        return float(self.spec.peripheral_volume + unstressed + x[self._volume_dofs].sum()
+                     + C @ x[dofs])
 
     def heart_sample(self, x: np.ndarray) -> tuple[float, float, float, float]:
         """What a monitor reads of the heart at state ``x`` (NaN where a site is missing).
