@@ -217,6 +217,7 @@ class CompiledStepper:
         self.lu: FixedLU | None = None
         self._scheme: tuple = (None, None)     # last time scheme and its arrays
         self._system: NewtonSystem | None = None
+        self._settings: tuple = ()
         shipped = self.kernels is kernels
         self._newton_step = (aot.Checked('newton_step', kernels.newton_step) if shipped
                              else self.kernels.newton_step)
@@ -238,9 +239,11 @@ class CompiledStepper:
     def system(self) -> NewtonSystem:
         """The Newton system now: the current LU, layout and options (rebuilt on change)."""
         sim, sys_ = self.sim, self._system
-        opts = NewtonOptions(float(sim.tol), int(sim.max_newton), bool(sim.reuse_jacobian),
-                             float(sim.max_tangent_age))
-        if sys_ is None or sys_.lu is not self.lu or sys_.opts != opts:
+        settings = (sim.tol, sim.max_newton, sim.reuse_jacobian, sim.max_tangent_age)
+        if sys_ is None or sys_.lu is not self.lu or settings != self._settings:
+            self._settings = settings       # compared as read: no record built per step
+            opts = NewtonOptions(float(settings[0]), int(settings[1]), bool(settings[2]),
+                                 float(settings[3]))
             sys_ = self._system = NewtonSystem(
                 sim.tangent_layout, self.nbnd, self.reduce, self.full, self.lu, opts,
                 self.nstate, self.spatial, self.ws)
