@@ -117,7 +117,11 @@ def _progress(k: int, n: int, err: tuple[float, float]) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """Run a case to a periodic state (or a fixed number of beats) and write the last beat."""
+    """Run a case to a periodic state (or a fixed number of beats) and write the last beat.
+
+    Exit status: 0 done, 2 diverged (the last whole beat written), 3 the beat cap came before
+    periodicity, 4 (``IMPLAUSIBLE``) written but outside the plausibility bands.
+    """
     if args.scenario or args.duration is not None:
         from hemo_ros.cli_scenario import cmd_run_scenario
         return cmd_run_scenario(args, with_overrides)

@@ -36,7 +36,8 @@ def cmd_run_scenario(args: argparse.Namespace, with_overrides: Callable[..., Cas
     """Run ``args.case`` for ``args.duration`` s playing ``args.scenario``; CSV of every step.
 
     Exit status: 0 done, 1 bad input (raised as ValueError), 2 a step diverged: what was
-    computed up to the start of that beat is written all the same, marked partial.
+    computed up to the start of that beat is written all the same, marked partial;
+    4 (``IMPLAUSIBLE``) written, but outside the plausibility bands.
     """
     from hemo_ros.patient.memory import check_memory, samples_bytes
     from hemo_ros.patient.model import build_model
